@@ -1,0 +1,1 @@
+"""Output: collective parallel HDF5 frames, XDMF sidecar, checkpoint/restart."""
