@@ -1,0 +1,307 @@
+"""Numba kernels for the shape function of one (poly-)superquadric element.
+
+Element parameters ``p`` (float64[8]) are ``[r_x+, r_x-, r_y+, r_y-, r_z+, r_z-, n1, n2]``
+(docs/internals.md). In the element's own frame the octant of (x, y, z) picks the
+semi-axes a, b, c, and (seed Eq. 1, poly-superquadric Eqs. 3-11)
+
+    F(x, y, z) = (|x/a|^n2 + |y/b|^n2)^(n1/n2) + |z/c|^n1 - 1,
+
+which is one smooth surface for n1, n2 >= 2. All kernels work on the scaled,
+non-negative coordinates X = |x|/a, Y = |y|/b, Z = |z|/c and the homogeneous part
+h(X, Y, Z) = F + 1 (degree n1). The in-plane pair (X, Y) is divided by m = max(X, Y)
+before any power is taken, so the nested factor u^(n1/n2 - 1), u = X^n2 + Y^n2, is only
+ever evaluated for u in [1, 2]: no 0 * inf or 0 / 0 on axes, planes or the origin.
+
+Supported exponents: n1, n2 >= 2 (tested 2..10; larger n works until |x/a|^n1
+overflows, at |x/a| ~ 10^(300/n1)). When an exponent is an integer (``e == floor(e)``)
+its power is computed by repeated squaring instead of pow (a branch inside each kernel;
+see benchmarks/bench_kernels.py for the measured saving). The private ``_``-prefixed
+kernels take ``use_int`` so tests and benchmarks can force the general pow path.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+_MAX_INT_EXPONENT = 64.0
+
+
+@njit(cache=True)
+def _int_power(t, n):
+    """t**n for an integer n >= 0 by binary exponentiation (no exp/log)."""
+    result = 1.0
+    while n > 0:
+        if n & 1:
+            result *= t
+        t *= t
+        n >>= 1
+    return result
+
+
+@njit(cache=True)
+def _power(t, e, use_int):
+    """t**e for t >= 0; by multiplication when e is a small non-negative integer."""
+    if use_int and e == math.floor(e) and 0.0 <= e <= _MAX_INT_EXPONENT:
+        return _int_power(t, int(e))
+    return t**e
+
+
+@njit(cache=True)
+def _octant_axis(coordinate, r_plus, r_minus):
+    """Semi-axis of a poly-superquadric octant (seed Eqs. 3-11): r+ for coordinate >= 0."""
+    return r_plus if coordinate >= 0.0 else r_minus
+
+
+@njit(cache=True)
+def _scaled_plane(X, Y, n2, use_int):
+    """Split (X, Y) >= 0 into m = max(X, Y) and (tx, ty) = (X, Y) / m.
+
+    Returns (m, tx, ty, tx^(n2-2), ty^(n2-2)); one pow, since one of tx, ty is 1.
+    On the z axis (m == 0) it returns the diagonal direction tx = ty = 1: every
+    derivative then carries a factor m^(n1-1) or m^(n1-2) that is 0 for n1 > 2, and
+    for n1 == 2 the in-plane Hessian (direction dependent when n2 > 2) takes its
+    limit along the diagonals, which is exact for elliptic cross-sections (n2 == 2).
+    """
+    if X >= Y:
+        if X == 0.0:
+            return 0.0, 1.0, 1.0, 1.0, 1.0
+        ty = Y / X
+        return X, 1.0, ty, 1.0, _power(ty, n2 - 2.0, use_int)
+    tx = X / Y
+    return Y, tx, 1.0, _power(tx, n2 - 2.0, use_int), 1.0
+
+
+@njit(cache=True)
+def _homogeneous_value(X, Y, Z, n1, n2, use_int):
+    """h = (X^n2 + Y^n2)^(n1/n2) + Z^n1 = F + 1 (seed Eq. 1) for X, Y, Z >= 0."""
+    m, tx, ty, px, py = _scaled_plane(X, Y, n2, use_int)
+    u = px * tx * tx + py * ty * ty
+    return _power(m, n1, use_int) * _power(u, n1 / n2, use_int) + _power(Z, n1, use_int)
+
+
+@njit(cache=True)
+def _homogeneous_grad(X, Y, Z, n1, n2, use_int, dh):
+    """h(X, Y, Z) (seed Eq. 1, F + 1) and its gradient in (X, Y, Z) written to dh.
+
+    dh/dX = n1 u^(n1/n2 - 1) X^(n2-1), evaluated as n1 m^(n1-1) u'^(k-1) tx^(n2-1)
+    with u' = u / m^n2 in [1, 2] and k = n1/n2; dh/dZ = n1 Z^(n1-1).
+    """
+    m, tx, ty, px, py = _scaled_plane(X, Y, n2, use_int)
+    qx = px * tx
+    qy = py * ty
+    u = qx * tx + qy * ty
+    uk1 = _power(u, n1 / n2 - 1.0, use_int)
+    mn1 = _power(m, n1 - 2.0, use_int) * m
+    zn1 = _power(Z, n1 - 2.0, use_int) * Z
+    dh[0] = n1 * mn1 * uk1 * qx
+    dh[1] = n1 * mn1 * uk1 * qy
+    dh[2] = n1 * zn1
+    return mn1 * m * uk1 * u + zn1 * Z
+
+
+@njit(cache=True)
+def _homogeneous_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h):
+    """h(X, Y, Z) (seed Eq. 1, F + 1), gradient dh and Hessian d2h in (X, Y, Z).
+
+    With k = n1/n2, u = X^n2 + Y^n2:
+      d2h/dX2  = n1 [(k-1) n2 u^(k-2) X^(2n2-2) + (n2-1) u^(k-1) X^(n2-2)],
+      d2h/dXdY = n1 (k-1) n2 u^(k-2) X^(n2-1) Y^(n2-1),   d2h/dZ2 = n1 (n1-1) Z^(n1-2),
+    each evaluated in the m-scaled form (a common factor m^(n1-2)).
+    """
+    m, tx, ty, px, py = _scaled_plane(X, Y, n2, use_int)
+    k = n1 / n2
+    qx = px * tx
+    qy = py * ty
+    u = qx * tx + qy * ty
+    uk1 = _power(u, k - 1.0, use_int)
+    uk2 = uk1 / u
+    mn2 = _power(m, n1 - 2.0, use_int)
+    mn1 = mn2 * m
+    zn2 = _power(Z, n1 - 2.0, use_int)
+    zn1 = zn2 * Z
+    dh[0] = n1 * mn1 * uk1 * qx
+    dh[1] = n1 * mn1 * uk1 * qy
+    dh[2] = n1 * zn1
+    cross = (k - 1.0) * n2 * uk2
+    d2h[0, 0] = n1 * mn2 * (cross * qx * qx + (n2 - 1.0) * uk1 * px)
+    d2h[1, 1] = n1 * mn2 * (cross * qy * qy + (n2 - 1.0) * uk1 * py)
+    # on the z axis the cross term is the mean of the four diagonal limits, i.e. 0
+    d2h[0, 1] = n1 * mn2 * cross * qx * qy if m > 0.0 else 0.0
+    d2h[1, 0] = d2h[0, 1]
+    d2h[2, 2] = n1 * (n1 - 1.0) * zn2
+    d2h[0, 2] = 0.0
+    d2h[2, 0] = 0.0
+    d2h[1, 2] = 0.0
+    d2h[2, 1] = 0.0
+    return mn1 * m * uk1 * u + zn1 * Z
+
+
+@njit(cache=True)
+def _to_own_frame_derivatives(ex, ey, ez, grad, hess):
+    """Chain rule X = |x|/a: d/dx = (sign(x)/a) d/dX, applied in place."""
+    grad[0] *= ex
+    grad[1] *= ey
+    grad[2] *= ez
+    hess[0, 0] *= ex * ex
+    hess[1, 1] *= ey * ey
+    hess[2, 2] *= ez * ez
+    hess[0, 1] *= ex * ey
+    hess[0, 2] *= ex * ez
+    hess[1, 2] *= ey * ez
+    hess[1, 0] = hess[0, 1]
+    hess[2, 0] = hess[0, 2]
+    hess[2, 1] = hess[1, 2]
+
+
+@njit(cache=True)
+def _shape_function(p, x, y, z, use_int):
+    a = _octant_axis(x, p[0], p[1])
+    b = _octant_axis(y, p[2], p[3])
+    c = _octant_axis(z, p[4], p[5])
+    return _homogeneous_value(abs(x) / a, abs(y) / b, abs(z) / c, p[6], p[7], use_int) - 1.0
+
+
+@njit(cache=True)
+def _shape_function_grad(p, x, y, z, grad, use_int):
+    a = _octant_axis(x, p[0], p[1])
+    b = _octant_axis(y, p[2], p[3])
+    c = _octant_axis(z, p[4], p[5])
+    h = _homogeneous_grad(abs(x) / a, abs(y) / b, abs(z) / c, p[6], p[7], use_int, grad)
+    grad[0] *= math.copysign(1.0, x) / a
+    grad[1] *= math.copysign(1.0, y) / b
+    grad[2] *= math.copysign(1.0, z) / c
+    return h - 1.0
+
+
+@njit(cache=True)
+def _shape_function_grad_hess(p, x, y, z, grad, hess, use_int):
+    a = _octant_axis(x, p[0], p[1])
+    b = _octant_axis(y, p[2], p[3])
+    c = _octant_axis(z, p[4], p[5])
+    h = _homogeneous_grad_hess(abs(x) / a, abs(y) / b, abs(z) / c, p[6], p[7], use_int, grad, hess)
+    _to_own_frame_derivatives(
+        math.copysign(1.0, x) / a, math.copysign(1.0, y) / b, math.copysign(1.0, z) / c, grad, hess
+    )
+    return h - 1.0
+
+
+@njit(cache=True)
+def _distance_function_grad_hess(p, x, y, z, grad, hess, use_int):
+    a = _octant_axis(x, p[0], p[1])
+    b = _octant_axis(y, p[2], p[3])
+    c = _octant_axis(z, p[4], p[5])
+    n1 = p[6]
+    X = abs(x) / a
+    Y = abs(y) / b
+    Z = abs(z) / c
+    size = max(X, Y, Z)
+    if size == 0.0:
+        # G is not differentiable at the centre: report G = -1 and zero derivatives.
+        for i in range(3):
+            grad[i] = 0.0
+            for j in range(3):
+                hess[i, j] = 0.0
+        return -1.0
+    # G + 1 is homogeneous of degree 1: evaluate at the scaled point (max coordinate 1,
+    # h in [1, 3]) so nothing under- or overflows, then rescale by size.
+    h = _homogeneous_grad_hess(X / size, Y / size, Z / size, n1, p[7], use_int, grad, hess)
+    inv_n1 = 1.0 / n1
+    radius = h**inv_n1
+    d_radius = inv_n1 * radius / h  # d(h^(1/n1))/dh
+    curvature = (inv_n1 - 1.0) / h  # second-derivative term of the chain rule
+    for i in range(3):
+        for j in range(3):
+            hess[i, j] = d_radius * (hess[i, j] + curvature * grad[i] * grad[j]) / size
+    for i in range(3):
+        grad[i] *= d_radius
+    _to_own_frame_derivatives(
+        math.copysign(1.0, x) / a, math.copysign(1.0, y) / b, math.copysign(1.0, z) / c, grad, hess
+    )
+    return size * radius - 1.0
+
+
+@njit(cache=True)
+def shape_function(p, x, y, z):
+    """F(x, y, z) of seed Eq. 1 with octant semi-axes (Eqs. 3-11); F < 0 inside."""
+    return _shape_function(p, x, y, z, True)
+
+
+@njit(cache=True)
+def shape_function_grad(p, x, y, z, grad):
+    """F (seed Eq. 1) and its gradient, written to grad (float64[3])."""
+    return _shape_function_grad(p, x, y, z, grad, True)
+
+
+@njit(cache=True)
+def shape_function_grad_hess(p, x, y, z, grad, hess):
+    """F (seed Eq. 1), its gradient grad (float64[3]) and Hessian hess (float64[3, 3])."""
+    return _shape_function_grad_hess(p, x, y, z, grad, hess, True)
+
+
+@njit(cache=True)
+def distance_function_grad_hess(p, x, y, z, grad, hess):
+    """G = (F + 1)^(1/n1) - 1 (physics.md, r = 1) with gradient and Hessian.
+
+    G + 1 is homogeneous of degree 1 in (x/a, y/b, z/c), so |grad G| stays O(1/size)
+    for large n where grad F explodes. At the exact centre (not differentiable) it
+    returns G = -1 with zero gradient and Hessian.
+    """
+    return _distance_function_grad_hess(p, x, y, z, grad, hess, True)
+
+
+@njit(cache=True)
+def _dual_exponent_split(A, B, n):
+    """Maximiser of A s + B t on s^n + t^n = 1 (s, t >= 0), by Hoelder's inequality.
+
+    Returns (s, t, P) with s = A^(1/(n-1)) / S^(1/n), S = A^q + B^q, q = n/(n-1), and
+    the maximum P = S^(1/q). Requires max(A, B) > 0.
+    """
+    # (s, t) depend on A/B only and P is linear in (A, B): scale so that S is in [1, 2]
+    largest = max(A, B)
+    A /= largest
+    B /= largest
+    root = 1.0 / (n - 1.0)
+    sa = A**root
+    sb = B**root
+    total = A * sa + B * sb
+    norm = total ** (-1.0 / n)
+    return sa * norm, sb * norm, largest * total * norm
+
+
+@njit(cache=True)
+def support_point(p, dx, dy, dz, out):
+    """Surface point (own frame) maximising d . x, written to out (float64[3]).
+
+    Closed form by Lagrange multipliers on seed Eq. 1: with A = a|d_x|, B = b|d_y|,
+    C = c|d_z| (semi-axes of the octant of sign(d), Eqs. 3-11) and X = rho s, Y = rho t,
+    s^n2 + t^n2 = 1, the in-plane maximum of A s + B t is P = (A^q2 + B^q2)^(1/q2)
+    (q = n/(n-1)), then P rho + C Z is maximised on rho^n1 + Z^n1 = 1 the same way.
+    For n1 = n2 = n this is x_i = a_i sign(d_i) |a_i d_i|^(1/(n-1)) /
+    (sum_j |a_j d_j|^(n/(n-1)))^(1/n). A zero component of d gives a zero coordinate;
+    d = 0 (every point maximises) returns (r_x+, 0, 0).
+    """
+    a = _octant_axis(dx, p[0], p[1])
+    b = _octant_axis(dy, p[2], p[3])
+    c = _octant_axis(dz, p[4], p[5])
+    n1 = p[6]
+    n2 = p[7]
+    A = a * abs(dx)
+    B = b * abs(dy)
+    C = c * abs(dz)
+    if max(A, B, C) == 0.0:
+        out[0] = p[0]
+        out[1] = 0.0
+        out[2] = 0.0
+        return
+    if A == 0.0 and B == 0.0:
+        s = 0.0
+        t = 0.0
+        rho = 0.0
+        Z = 1.0
+    else:
+        s, t, P = _dual_exponent_split(A, B, n2)
+        rho, Z, _ = _dual_exponent_split(P, C, n1)
+    out[0] = math.copysign(a * rho * s, dx)
+    out[1] = math.copysign(b * rho * t, dy)
+    out[2] = math.copysign(c * Z, dz)
