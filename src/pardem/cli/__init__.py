@@ -1,0 +1,104 @@
+"""The ``pardem`` command line: parse, dispatch, and map failures to exit codes.
+
+Exit status (docs/interface.md): 0 success; 2 bad input (one line naming the file, the
+key path and the problem); 1 a failed run; 130 interrupted.  With no command, pardem
+runs the embedded default scene (pardem/data/default.toml).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import NoReturn, Sequence
+
+from pardem import __version__
+from pardem.cli.console import NORMAL, QUIET, VERBOSE, Console, mpi_rank
+from pardem.errors import InputError, RunError
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """A usage error is bad input: one line, exit 2 (argparse's default is two lines)."""
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"{self.prog}: {message} (see {self.prog} --help)\n")
+        raise SystemExit(2)
+
+
+def _verbosity_flags(parser: argparse.ArgumentParser, default) -> None:
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("-q", "--quiet", dest="verbosity", action="store_const", const=QUIET, default=default,
+                       help="print errors only")
+    group.add_argument("-v", "--verbose", dest="verbosity", action="store_const", const=VERBOSE, default=default,
+                       help="print more detail")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _OneLineParser(
+        prog="pardem",
+        description="MPI-parallel DEM for superquadric, poly-superquadric and multi-superquadric particles. "
+        "Without a command, runs the embedded default scene.",
+    )
+    parser.add_argument("--version", action="version", version=f"pardem {__version__}")
+    _verbosity_flags(parser, NORMAL)
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
+
+    def command(name: str, help_text: str) -> argparse.ArgumentParser:
+        sub = commands.add_parser(name, help=help_text, description=help_text)
+        # Also accepted after the command; SUPPRESS keeps a flag given before it.
+        _verbosity_flags(sub, argparse.SUPPRESS)
+        return sub
+
+    run = command("run", "validate a scene and run it")
+    run.add_argument("scene", metavar="SCENE.toml")
+    run.add_argument("--out", metavar="FILE.h5", help="output file (default: simulation.output of the scene)")
+    run.add_argument("--restart", metavar="CHECKPOINT.h5", help="continue from this checkpoint")
+
+    check = command("check", "validate a scene; print masses, time steps and a memory estimate")
+    check.add_argument("scene", metavar="SCENE.toml")
+
+    info = command("info", "frames, particles, shapes and run metadata of an output file")
+    info.add_argument("file", metavar="FILE.h5")
+
+    analyze = command("analyze", "packing fraction, coordination number and energy of a frame")
+    analyze.add_argument("file", metavar="FILE.h5")
+    analyze.add_argument("--frame", type=int, default=-1, metavar="N", help="frame index (default: the last)")
+
+    render = command("render", "draw a frame to an image")
+    render.add_argument("file", metavar="FILE.h5")
+    render.add_argument("--frame", type=int, default=-1, metavar="N", help="frame index (default: the last)")
+    render.add_argument("-o", "--output", required=True, metavar="IMAGE.png")
+    return parser
+
+
+def _dispatch(args: argparse.Namespace, console: Console) -> int:
+    # Imported per command so that `pardem check` loads no more than it needs.
+    if args.command == "check":
+        from pardem.cli.check import check_command
+
+        return check_command(args, console)
+    if args.command in (None, "run"):
+        from pardem.cli.run import run_command
+
+        return run_command(args, console)
+    from pardem.cli.pending import not_implemented
+
+    return not_implemented(args, console)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help, --version, usage errors
+        return int(exc.code or 0)
+    console = Console(verbosity=args.verbosity, is_root=mpi_rank() == 0)
+    try:
+        return _dispatch(args, console)
+    except InputError as exc:
+        console.error(str(exc))
+        return InputError.exit_code
+    except RunError as exc:
+        console.error(exc.message)
+        return RunError.exit_code
+    except KeyboardInterrupt:
+        console.error("pardem: interrupted")
+        return 130

@@ -1,0 +1,105 @@
+"""``pardem check SCENE.toml``: validate a scene and print what a run would use.
+
+Per shape: kind, volume, mass, centroid, mass-weighted principal moments, bounding and
+equal-volume radii (and a multi-superquadric's volume error bound).  Per scene: the
+particle count, the Rayleigh step, the step in use and why, and a memory estimate:
+
+    memory = bodies x BYTES_PER_BODY + elements x CONTACTS_PER_ELEMENT x BYTES_PER_CONTACT
+
+BYTES_PER_BODY counts the per-body state arrays of design.md ("Data"): id and shape
+(int64), position, velocity, angular velocity, angular momentum, force, torque
+(3 x float64 each) and the quaternion (4 x float64).  BYTES_PER_CONTACT counts one
+element pair in the neighbour list and contact history: the key (id_i, element_i, id_j,
+element_j; 4 x int64), the tangential spring, the warm-start midway point and the cached
+separating axis (3 x float64 each) and the multiplier (float64).  CONTACTS_PER_ELEMENT
+is half the ~12 neighbours of an element in a dense packing (each pair is stored once).
+Ghost copies add to this on each rank in proportion to the slab surface.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+
+from pardem.cli.console import Console
+from pardem.scene import Scene, ShapeSpec, load_scene
+
+BYTES_PER_BODY = 2 * 8 + 6 * 3 * 8 + 4 * 8  # 192
+BYTES_PER_CONTACT = 4 * 8 + 3 * 3 * 8 + 8  # 112
+CONTACTS_PER_ELEMENT = 6
+# One frame row of the output file (interface.md): id, shape, position, orientation,
+# velocity, angular velocity, rank.
+BYTES_PER_FRAME_ROW = 8 + 4 + 3 * 8 + 4 * 8 + 3 * 8 + 3 * 8 + 4  # 120
+
+
+def check_command(args: argparse.Namespace, console: Console) -> int:
+    from pardem.dynamics.timestep import choose_time_step
+
+    scene = load_scene(args.scene)
+    choice = choose_time_step(scene)
+    console.info(f"scene {scene.file}")
+    for spec in scene.shapes.values():
+        _print_shape(spec, scene, console)
+    explicit = len(scene.particles)
+    console.info(f"particles          {scene.particle_count} ({explicit} explicit, "
+                 f"{scene.particle_count - explicit} inserted)")
+    if math.isfinite(choice.rayleigh_dt):
+        console.info(f"Rayleigh step      {choice.rayleigh_dt:.4g} s")
+    console.info(f"time step          {choice.dt:.4g} s ({choice.reason})")
+    if math.isfinite(choice.contact_time):
+        console.info(f"contact time       {choice.contact_time:.4g} s at {choice.impact_speed:.3g} m/s impact")
+    steps = scene.simulation.steps or math.ceil(scene.simulation.t_end / choice.dt)
+    console.info(f"steps              {steps}")
+    if choice.warning:
+        console.warn(choice.warning)
+    memory, contacts = memory_estimate(scene)
+    console.info(f"memory estimate    {_bytes(memory)} ({scene.particle_count} bodies x {BYTES_PER_BODY} B "
+                 f"+ {contacts} contacts x {BYTES_PER_CONTACT} B)")
+    duration = scene.simulation.t_end if scene.simulation.t_end is not None else steps * choice.dt
+    frames = math.floor(duration / scene.simulation.output_every + 1e-9) + 1
+    console.info(f"output estimate    {_bytes(frames * scene.particle_count * BYTES_PER_FRAME_ROW)} "
+                 f"({frames} frames to {scene.simulation.output})")
+    console.info("ok")
+    return 0
+
+
+def memory_estimate(scene: Scene) -> tuple[int, int]:
+    """(bytes of body state and contact history, expected element contacts)."""
+    counts = {name: 0 for name in scene.shapes}
+    for particle in scene.particles:
+        counts[particle.shape] += 1
+    for insertion in scene.insertions:
+        counts[insertion.shape] += insertion.count
+    elements = sum(n * len(scene.shapes[name].shape.elements) for name, n in counts.items())
+    contacts = CONTACTS_PER_ELEMENT * elements
+    return scene.particle_count * BYTES_PER_BODY + contacts * BYTES_PER_CONTACT, contacts
+
+
+def _print_shape(spec: ShapeSpec, scene: Scene, console: Console) -> None:
+    shape = spec.shape
+    density = scene.materials[spec.material].density
+    console.info(f"shape '{spec.name}' ({spec.kind}, material '{spec.material}', "
+                 f"{len(shape.elements)} element{'s' if len(shape.elements) > 1 else ''})")
+    console.info(f"  volume             {shape.volume:.6g} m^3")
+    if spec.kind == "multi-superquadric":
+        console.info(f"  volume error       {shape.volume_error:.3g} m^3 (bound)")
+    console.info(f"  mass               {density * shape.volume:.6g} kg")
+    console.info(f"  centroid           {_vector(shape.centroid)} m (own frame)")
+    console.info(f"  principal moments  {_vector(density * shape.principal_moments)} kg m^2")
+    console.info(f"  bounding radius    {shape.bounding_radius:.6g} m")
+    console.info(f"  equal-vol. radius  {shape.equal_volume_radius:.6g} m")
+    for i, element in enumerate(shape.elements):
+        params = ", ".join(f"{v:.4g}" for v in element.shape.params())
+        console.detail(f"  element {i}: params [{params}] offset {_vector(element.offset)} "
+                       f"orientation {_vector(element.orientation)}")
+
+
+def _vector(values) -> str:
+    return "[" + ", ".join(f"{float(v):.6g}" for v in values) + "]"
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if n < 1024 or unit == "GiB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1024
+    raise AssertionError("unreachable")

@@ -1,0 +1,58 @@
+"""``pardem run SCENE.toml [--out F] [--restart F]`` and ``pardem`` with no command."""
+from __future__ import annotations
+
+import argparse
+import importlib
+from importlib import resources
+from pathlib import Path
+from typing import Callable
+
+from pardem.cli.console import Console
+from pardem.errors import InputError, RunError
+from pardem.scene import Scene, load_scene
+
+DEFAULT_SCENE = "default.toml"
+
+
+def run_command(args: argparse.Namespace, console: Console) -> int:
+    if args.command is None:
+        with resources.as_file(resources.files("pardem") / "data" / DEFAULT_SCENE) as path:
+            scene = load_scene(path)
+        out, restart = None, None
+        console.info(f"pardem: running the embedded default scene {path}")
+    else:
+        scene = load_scene(args.scene)
+        out, restart = args.out, args.restart
+    return run_scene(scene, out, restart, console)
+
+
+def run_scene(scene: Scene, out: str | None, restart: str | None, console: Console) -> int:
+    """Validate the run's files and time step, then hand the scene to the simulator."""
+    from pardem.dynamics.timestep import choose_time_step
+
+    if restart is not None and not Path(restart).is_file():
+        raise InputError(restart, "", "file not found")
+    out = out or scene.simulation.output
+    folder = Path(out).parent
+    if not folder.is_dir():
+        raise InputError(out, "", f"cannot write: folder '{folder}' does not exist")
+    choice = choose_time_step(scene)
+    if choice.warning:
+        console.warn(choice.warning)
+    console.detail(f"time step {choice.dt:.4g} s ({choice.reason})")
+    simulate = _simulator()
+    if simulate is None:
+        raise RunError("pardem run: the simulator is not implemented yet")
+    simulate(scene, out, restart)
+    return 0
+
+
+def _simulator() -> Callable[[Scene, str, str | None], None] | None:
+    """pardem.simulation.run(scene, out, restart), or None while that module is absent."""
+    try:
+        simulation = importlib.import_module("pardem.simulation")
+    except ModuleNotFoundError as exc:
+        if exc.name != "pardem.simulation":
+            raise
+        return None
+    return simulation.run

@@ -1,0 +1,192 @@
+"""The command line (pardem.cli): exit codes, one-line errors, check's numbers, run's hand-off."""
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pardem.cli import main
+from pardem.cli import run as run_module
+from pardem.cli.console import Console
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_SCENE = REPO / "src" / "pardem" / "data" / "default.toml"
+SPHERE = """
+[simulation]
+t_end = 0.1
+[materials.glass]
+density = 2200.0
+youngs_modulus = 6e10
+poisson_ratio = 0.2
+[shapes.ball]
+kind = "superquadric"
+semi_axes = [0.002, 0.002, 0.002]
+blockiness = [2.0, 2.0]
+material = "glass"
+[[particles]]
+shape = "ball"
+position = [0.0, 0.0, 0.01]
+"""
+
+
+def _pardem(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k not in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK")}
+    return subprocess.run([sys.executable, "-m", "pardem", *args], capture_output=True, text=True, cwd=cwd,
+                          env=env, timeout=120)
+
+
+def _write(tmp_path: Path, text: str, name: str = "scene.toml") -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def _value(output: str, label: str) -> str:
+    return next(line for line in output.splitlines() if line.strip().startswith(label)).split(None, len(label.split()))[-1]
+
+
+def test_check_reports_sphere_mass_and_inertia(tmp_path, capsys):
+    assert main(["check", _write(tmp_path, SPHERE)]) == 0
+    out = capsys.readouterr().out
+    mass = 2200.0 * 4.0 / 3.0 * math.pi * 0.002**3
+    assert float(_value(out, "mass").split()[0]) == pytest.approx(mass, rel=1e-5)
+    assert float(_value(out, "volume").split()[0]) == pytest.approx(4.0 / 3.0 * math.pi * 0.002**3, rel=1e-5)
+    moments = _value(out, "principal moments").split("]")[0].strip("[").split(",")
+    assert [float(m) for m in moments] == pytest.approx([0.4 * mass * 0.002**2] * 3, rel=1e-5)
+    assert float(_value(out, "bounding radius").split()[0]) == pytest.approx(0.002, rel=1e-5)
+    assert "particles          1 (1 explicit, 0 inserted)" in out
+    assert out.rstrip().endswith("ok")
+
+
+def test_check_quiet_prints_nothing_and_verbose_prints_elements(tmp_path, capsys):
+    scene = _write(tmp_path, SPHERE)
+    assert main(["--quiet", "check", scene]) == 0
+    assert capsys.readouterr().out == ""
+    assert main(["check", scene, "--verbose"]) == 0
+    assert "element 0: params [0.002, 0.002" in capsys.readouterr().out
+
+
+def test_default_scene_passes_check(capsys):
+    assert main(["check", str(DEFAULT_SCENE)]) == 0
+    out = capsys.readouterr().out
+    assert "particles          300 (0 explicit, 300 inserted)" in out
+    assert float(_value(out, "equal-vol. radius").split()[0]) == pytest.approx(0.0025)
+    assert out.rstrip().endswith("ok")
+
+
+def test_shape_library_passes_check(capsys):
+    assert main(["check", str(REPO / "runs" / "shapes.toml")]) == 0
+    out = capsys.readouterr().out
+    for name in ("sphere", "cylinder", "cube", "egg", "dumbbell", "cross", "L", "tetrahedral-cluster"):
+        assert f"shape '{name}'" in out
+    radii = [float(line.split()[2]) for line in out.splitlines() if "equal-vol. radius" in line]
+    assert len(radii) >= 16 and radii == pytest.approx([0.0025] * len(radii), rel=1e-9)
+    assert out.rstrip().endswith("ok")
+
+
+@pytest.mark.parametrize("argv_tail, key", [
+    (("check",), "shapes.ball.blockiness[0]: must be between 2 and 10, got 1.5"),
+    (("run",), "shapes.ball.blockiness[0]: must be between 2 and 10, got 1.5"),
+])
+def test_bad_scene_is_one_line_exit_2(tmp_path, capsys, argv_tail, key):
+    scene = _write(tmp_path, SPHERE.replace("[2.0, 2.0]", "[1.5, 2.0]"))
+    assert main([*argv_tail, scene]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == f"{scene}: {key}\n" and captured.out == ""
+
+
+def test_missing_scene_file_subprocess(tmp_path):
+    result = _pardem("run", "nothere.toml", cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr == "nothere.toml: file not found\n"
+
+
+def test_toml_syntax_error_subprocess(tmp_path):
+    _write(tmp_path, "[simulation]\nt_end = 1.0\n[shapes.ball\n")
+    result = _pardem("check", "scene.toml", cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stderr.startswith("scene.toml: line 3, column 13: TOML syntax error")
+    assert "Traceback" not in result.stderr and len(result.stderr.splitlines()) == 1
+
+
+def test_check_imports_neither_h5py_nor_mpi4py(tmp_path):
+    code = ("import sys; from pardem.cli import main; code = main(['-q', 'check', sys.argv[1]]); "
+            "print(code, 'h5py' in sys.modules, 'mpi4py' in sys.modules)")
+    result = subprocess.run([sys.executable, "-c", code, _write(tmp_path, SPHERE)], capture_output=True, text=True,
+                            timeout=120, env={k: v for k, v in os.environ.items() if k != "OMPI_COMM_WORLD_SIZE"})
+    assert result.stdout.split() == ["0", "False", "False"], result.stderr
+
+
+def test_run_hands_the_scene_to_the_simulator(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(run_module, "_simulator", lambda: lambda scene, out, restart: calls.append((scene, out, restart)))
+    restart = _write(tmp_path, "", "bed.restart.h5")
+    assert main(["run", _write(tmp_path, SPHERE), "--out", str(tmp_path / "o.h5"), "--restart", restart]) == 0
+    (scene, out, given_restart), = calls
+    assert scene.shape_names == ("ball",) and out == str(tmp_path / "o.h5") and given_restart == restart
+
+
+def test_run_without_a_simulator_exits_1(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pardem.simulation", None)  # importing it now fails
+    assert main(["run", _write(tmp_path, SPHERE)]) == 1
+    assert capsys.readouterr().err == "pardem run: the simulator is not implemented yet\n"
+
+
+def test_no_arguments_runs_the_default_scene(capsys, monkeypatch):
+    calls = []
+    monkeypatch.setattr(run_module, "_simulator", lambda: lambda scene, out, restart: calls.append((scene, out)))
+    assert main([]) == 0
+    (scene, out), = calls
+    assert scene.particle_count == 300 and out == "default.h5"
+
+
+def test_run_rejects_missing_restart_and_output_folder(tmp_path, capsys):
+    scene = _write(tmp_path, SPHERE)
+    assert main(["run", scene, "--restart", str(tmp_path / "gone.h5")]) == 2
+    assert capsys.readouterr().err == f"{tmp_path / 'gone.h5'}: file not found\n"
+    assert main(["run", scene, "--out", str(tmp_path / "no" / "o.h5")]) == 2
+    assert "cannot write: folder" in capsys.readouterr().err
+
+
+def test_run_warns_when_dt_exceeds_the_safe_step(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(run_module, "_simulator", lambda: lambda scene, out, restart: None)
+    scene = _write(tmp_path, SPHERE.replace("t_end = 0.1", "t_end = 0.1\ndt = 1e-3"))
+    assert main(["run", scene]) == 0
+    assert f"{scene}: simulation.dt: warning: 0.001 s exceeds the safe step" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["info", "analyze", "render"])
+def test_pending_commands_exit_1(command, capsys):
+    argv = [command, "x.h5"] + (["-o", "x.png"] if command == "render" else [])
+    assert main(argv) == 1
+    assert capsys.readouterr().err == f"pardem {command}: not implemented yet\n"
+
+
+@pytest.mark.parametrize("command", ["run", "check", "info", "analyze", "render"])
+def test_every_command_has_help(command, capsys):
+    assert main([command, "--help"]) == 0
+    assert f"usage: pardem {command}" in capsys.readouterr().out
+
+
+def test_usage_error_is_one_line_exit_2(capsys):
+    assert main(["check"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "required: SCENE.toml" in err
+
+
+def test_keyboard_interrupt_exits_130(tmp_path, capsys, monkeypatch):
+    def interrupted(scene, out, restart):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_module, "_simulator", lambda: interrupted)
+    assert main(["run", _write(tmp_path, SPHERE)]) == 130
+
+
+def test_only_the_root_rank_prints(capsys):
+    Console(verbosity=2, is_root=False).info("x")
+    Console(verbosity=2, is_root=False).error("x")
+    assert capsys.readouterr() == ("", "")
