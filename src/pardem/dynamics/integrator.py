@@ -1,0 +1,150 @@
+"""Rigid-body time integration: velocity Verlet for translation, NO_SQUISH for rotation.
+
+State per body (owned rows first, structure of arrays, float64):
+
+    position          (N, 3)  centre of mass, world [m]
+    velocity          (N, 3)  world [m/s]
+    quaternion        (N, 4)  q_p: the body's PRINCIPAL frame -> world (not the shape's
+                              own frame; see ``own_quaternion`` / ``principal_quaternion``)
+    angular_momentum  (N, 3)  about the centre of mass, WORLD frame [kg m^2/s]
+    inv_mass          (N,)    1/m; 0 freezes the body (no force, no gravity)
+    inv_inertia       (N, 3)  1/I_k for the principal moments I_1, I_2, I_3 [1/(kg m^2)]
+
+One step of size dt (LAMMPS's flow):
+
+    kick(dt/2); drift_rotate(dt); <forces, torques at the new poses>; kick(dt/2)
+
+Translation is velocity Verlet, exact for a constant force. Rotation is the symmetric
+splitting of the free-rotor Hamiltonian T = sum_k L_k^2 / (2 I_k) (body-frame L) used by
+NO_SQUISH (Miller, Eleftheriou, Pattnaik, Ndirango, Newns & Martyna 2002, J. Chem.
+Phys. 116, 8649; Dullweber, Leimkuhler & McLachlan 1997): exact rotations about the
+principal axes in the order 3 (dt/2), 2 (dt/2), 1 (dt), 2 (dt/2), 3 (dt/2). Each
+sub-flow is an exact rotation, so the world angular momentum is conserved to round-off
+and |q| = 1 to round-off; the energy error of the splitting is O(dt^2) and bounded
+(symplectic); the step is time-reversible. Torques enter in the kicks only, as changes
+of the world angular momentum.
+"""
+import numpy as np
+from numba import njit
+
+from pardem.dynamics.rotation import (quat_multiply, quat_multiply_conjugate,
+                                      quat_normalize, quat_rotate_inverse_xyz,
+                                      quat_rotate_xyz, quat_turn_about_own_axis)
+
+
+@njit(cache=True)
+def _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, axis, dt):
+    """Exact flow of H_k = L_k^2 / (2 I_k) for time dt: the body turns about its axis k at
+    rate L_k / I_k (q updated in place) while its body-frame momentum turns the opposite
+    way (returned), leaving the world momentum unchanged."""
+    if axis == 0:
+        angle = l0 * inv_inertia[0] * dt
+        c, s = np.cos(angle), np.sin(angle)
+        l1, l2 = c * l1 + s * l2, -s * l1 + c * l2
+    elif axis == 1:
+        angle = l1 * inv_inertia[1] * dt
+        c, s = np.cos(angle), np.sin(angle)
+        l2, l0 = c * l2 + s * l0, -s * l2 + c * l0
+    else:
+        angle = l2 * inv_inertia[2] * dt
+        c, s = np.cos(angle), np.sin(angle)
+        l0, l1 = c * l0 + s * l1, -s * l0 + c * l1
+    quat_turn_about_own_axis(q, axis, angle)
+    return l0, l1, l2
+
+
+@njit(cache=True)
+def rotate_free(q, angular_momentum, inv_inertia, dt):
+    """Advance the principal quaternion q (in place) by one NO_SQUISH free-rotor step of
+    length dt at fixed world angular momentum (splitting of Miller et al. 2002)."""
+    l0, l1, l2 = quat_rotate_inverse_xyz(q, angular_momentum[0], angular_momentum[1],
+                                         angular_momentum[2])
+    half = 0.5 * dt
+    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 2, half)
+    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 1, half)
+    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 0, dt)
+    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 1, half)
+    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 2, half)
+    quat_normalize(q)
+
+
+@njit(cache=True)
+def kick(velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick):
+    """Half-step kick over all rows: v += (F/m + g) dt_kick, L += torque dt_kick.
+
+    Bodies with inv_mass == 0 are frozen: neither forces nor gravity move them."""
+    for b in range(velocity.shape[0]):
+        if inv_mass[b] == 0.0:
+            continue
+        for k in range(3):
+            velocity[b, k] += (force[b, k] * inv_mass[b] + gravity[k]) * dt_kick
+            angular_momentum[b, k] += torque[b, k] * dt_kick
+
+
+@njit(cache=True)
+def drift_rotate(position, velocity, quaternion, angular_momentum, inv_inertia, inv_mass,
+                 dt):
+    """Full-step drift x += v dt and free rotation of q_p over all rows (frozen bodies,
+    inv_mass == 0, stay put)."""
+    for b in range(position.shape[0]):
+        if inv_mass[b] == 0.0:
+            continue
+        for k in range(3):
+            position[b, k] += velocity[b, k] * dt
+        rotate_free(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
+
+
+@njit(cache=True)
+def angular_velocity_from_momentum(q, angular_momentum, inv_inertia, out):
+    """World angular velocity omega = R diag(1/I) R^T L of one body."""
+    l0, l1, l2 = quat_rotate_inverse_xyz(q, angular_momentum[0], angular_momentum[1],
+                                         angular_momentum[2])
+    out[0], out[1], out[2] = quat_rotate_xyz(q, l0 * inv_inertia[0], l1 * inv_inertia[1],
+                                             l2 * inv_inertia[2])
+
+
+@njit(cache=True)
+def momentum_from_angular_velocity(q, angular_velocity, inv_inertia, out):
+    """World angular momentum L = R diag(I) R^T omega of one body."""
+    w0, w1, w2 = quat_rotate_inverse_xyz(q, angular_velocity[0], angular_velocity[1],
+                                         angular_velocity[2])
+    out[0], out[1], out[2] = quat_rotate_xyz(q, w0 / inv_inertia[0], w1 / inv_inertia[1],
+                                             w2 / inv_inertia[2])
+
+
+@njit(cache=True)
+def angular_velocities(quaternion, angular_momentum, inv_inertia, out):
+    """World angular velocities of all rows (for contact forces and output)."""
+    for b in range(quaternion.shape[0]):
+        angular_velocity_from_momentum(quaternion[b], angular_momentum[b], inv_inertia[b],
+                                       out[b])
+
+
+@njit(cache=True)
+def angular_momenta(quaternion, angular_velocity, inv_inertia, out):
+    """World angular momenta of all rows from world angular velocities (scene input)."""
+    for b in range(quaternion.shape[0]):
+        momentum_from_angular_velocity(quaternion[b], angular_velocity[b], inv_inertia[b],
+                                       out[b])
+
+
+@njit(cache=True)
+def rotational_energy(q, angular_momentum, inv_inertia):
+    """T = sum_k L_k^2 / (2 I_k) with L in the principal frame."""
+    l0, l1, l2 = quat_rotate_inverse_xyz(q, angular_momentum[0], angular_momentum[1],
+                                         angular_momentum[2])
+    return 0.5 * (l0 * l0 * inv_inertia[0] + l1 * l1 * inv_inertia[1]
+                  + l2 * l2 * inv_inertia[2])
+
+
+@njit(cache=True)
+def own_quaternion(principal_quat, shape_principal_quat, out):
+    """Own-frame orientation q = q_p (x) conj(q_a) from the principal one, where q_a
+    (ShapeTable.shape_principal_quat) maps the principal axes into the own frame."""
+    quat_multiply_conjugate(principal_quat, shape_principal_quat, out)
+
+
+@njit(cache=True)
+def principal_quaternion(own_quat, shape_principal_quat, out):
+    """Principal-frame orientation q_p = q (x) q_a from the own-frame one."""
+    quat_multiply(own_quat, shape_principal_quat, out)

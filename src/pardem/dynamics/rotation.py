@@ -1,0 +1,120 @@
+"""Unit-quaternion helpers for the rigid-body integrator.
+
+Quaternions are (w, x, y, z), scalar first, and rotate a frame into the world:
+a vector v given in the frame is R(q) v in the world. Results are written into
+caller-owned arrays so that per-body loops allocate nothing; every function tolerates
+``out`` being the same array as an input.
+"""
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def quat_multiply(a, b, out):
+    """Hamilton product out = a (x) b: rotating by b first, then by a."""
+    w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
+    x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
+    y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
+    z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
+    out[0] = w
+    out[1] = x
+    out[2] = y
+    out[3] = z
+
+
+@njit(cache=True)
+def quat_multiply_conjugate(a, b, out):
+    """out = a (x) conj(b), e.g. the own-frame quaternion from the principal one."""
+    w = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+    x = -a[0] * b[1] + a[1] * b[0] - a[2] * b[3] + a[3] * b[2]
+    y = -a[0] * b[2] + a[1] * b[3] + a[2] * b[0] - a[3] * b[1]
+    z = -a[0] * b[3] - a[1] * b[2] + a[2] * b[1] + a[3] * b[0]
+    out[0] = w
+    out[1] = x
+    out[2] = y
+    out[3] = z
+
+
+@njit(cache=True)
+def quat_normalize(q):
+    """Scale q to unit length in place (removes round-off drift)."""
+    inv_norm = 1.0 / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    q[0] *= inv_norm
+    q[1] *= inv_norm
+    q[2] *= inv_norm
+    q[3] *= inv_norm
+
+
+@njit(cache=True)
+def quat_to_matrix(q, out):
+    """Rotation matrix R(q) of a unit quaternion, written into out (3, 3)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    out[0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    out[0, 1] = 2.0 * (x * y - w * z)
+    out[0, 2] = 2.0 * (x * z + w * y)
+    out[1, 0] = 2.0 * (x * y + w * z)
+    out[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    out[1, 2] = 2.0 * (y * z - w * x)
+    out[2, 0] = 2.0 * (x * z - w * y)
+    out[2, 1] = 2.0 * (y * z + w * x)
+    out[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+
+
+@njit(cache=True)
+def quat_rotate_xyz(q, vx, vy, vz):
+    """R(q) (vx, vy, vz) as a tuple; v' = v + 2 w (u x v) + 2 u x (u x v), u = q_vec."""
+    w, ux, uy, uz = q[0], q[1], q[2], q[3]
+    tx = 2.0 * (uy * vz - uz * vy)
+    ty = 2.0 * (uz * vx - ux * vz)
+    tz = 2.0 * (ux * vy - uy * vx)
+    return (vx + w * tx + (uy * tz - uz * ty),
+            vy + w * ty + (uz * tx - ux * tz),
+            vz + w * tz + (ux * ty - uy * tx))
+
+
+@njit(cache=True)
+def quat_rotate_inverse_xyz(q, vx, vy, vz):
+    """R(q)^T (vx, vy, vz) as a tuple: a world vector expressed in the rotated frame."""
+    w, ux, uy, uz = q[0], -q[1], -q[2], -q[3]
+    tx = 2.0 * (uy * vz - uz * vy)
+    ty = 2.0 * (uz * vx - ux * vz)
+    tz = 2.0 * (ux * vy - uy * vx)
+    return (vx + w * tx + (uy * tz - uz * ty),
+            vy + w * ty + (uz * tx - ux * tz),
+            vz + w * tz + (ux * ty - uy * tx))
+
+
+@njit(cache=True)
+def quat_rotate(q, v, out):
+    """out = R(q) v."""
+    out[0], out[1], out[2] = quat_rotate_xyz(q, v[0], v[1], v[2])
+
+
+@njit(cache=True)
+def quat_rotate_inverse(q, v, out):
+    """out = R(q)^T v."""
+    out[0], out[1], out[2] = quat_rotate_inverse_xyz(q, v[0], v[1], v[2])
+
+
+@njit(cache=True)
+def quat_turn_about_own_axis(q, axis, angle):
+    """q <- q (x) (cos(angle/2), sin(angle/2) e_axis): turn the frame by angle about its
+    own axis ``axis`` (0, 1 or 2), in place."""
+    c = np.cos(0.5 * angle)
+    s = np.sin(0.5 * angle)
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    if axis == 0:
+        q[0] = c * w - s * x
+        q[1] = c * x + s * w
+        q[2] = c * y + s * z
+        q[3] = c * z - s * y
+    elif axis == 1:
+        q[0] = c * w - s * y
+        q[1] = c * x - s * z
+        q[2] = c * y + s * w
+        q[3] = c * z + s * x
+    else:
+        q[0] = c * w - s * z
+        q[1] = c * x + s * y
+        q[2] = c * y - s * x
+        q[3] = c * z + s * w

@@ -1,0 +1,95 @@
+"""Tangential contact law: Mindlin-type friction spring with Coulomb cap (seed Eqs. 16-17).
+
+The pair's history delta_t (float64[3], world frame) is the accumulated tangential
+displacement of j relative to i, delta_t += v_t dt (v_t: tangential part of v_rel,
+pair.py). Each step it is first turned into the current tangent plane (projected, then
+rescaled to its previous length) and, after the increment, capped at
+delta_t,max = mu_s * s * delta_n with s = E* / (4 G*) ((2 - nu) / [2 (1 - nu)] for
+equal materials; the seed's delta_n in a denominator is a typesetting error). Capping
+the stored length (not only the min() in the force) is what makes the contact slide:
+after a reversal the spring unloads from the sliding limit instead of from an
+unbounded length.
+
+With z = |delta_t| / delta_t,max and t = delta_t / |delta_t| the force on j is
+
+    F_t = -mu_s |F_n^e| (1 - (1 - z)^(3/2)) t - C_t sqrt(6 mu_s m* |F_n^e| sqrt(1 - z)
+          / delta_t,max) v_t
+
+and the total is capped at Coulomb's |F_t| <= mu_s |f_n| with f_n the applied normal
+force. The force on i is -F_t.
+"""
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def max_tangential_displacement(mu_s, slip_ratio, delta_n):
+    """delta_t,max = mu_s s delta_n, s = E* / (4 G*) (effective.slip_ratio)."""
+    return mu_s * slip_ratio * delta_n
+
+
+@njit(cache=True)
+def project_history(history, normal):
+    """Turn delta_t into the plane normal to the (unit) current normal, keeping its
+    length (in place); a history parallel to the normal has no tangent direction and is
+    reset to zero."""
+    length2 = history[0] * history[0] + history[1] * history[1] + history[2] * history[2]
+    if length2 == 0.0:
+        return
+    along = history[0] * normal[0] + history[1] * normal[1] + history[2] * normal[2]
+    tx = history[0] - along * normal[0]
+    ty = history[1] - along * normal[1]
+    tz = history[2] - along * normal[2]
+    projected2 = tx * tx + ty * ty + tz * tz
+    if projected2 == 0.0:
+        history[0] = 0.0
+        history[1] = 0.0
+        history[2] = 0.0
+        return
+    scale = np.sqrt(length2 / projected2)
+    history[0] = tx * scale
+    history[1] = ty * scale
+    history[2] = tz * scale
+
+
+@njit(cache=True)
+def advance_history(history, vt_x, vt_y, vt_z, dt, delta_t_max):
+    """delta_t += v_t dt (seed, below Eq. 17), then cap |delta_t| at delta_t,max (in
+    place); returns |delta_t|."""
+    history[0] += vt_x * dt
+    history[1] += vt_y * dt
+    history[2] += vt_z * dt
+    length = np.sqrt(history[0] * history[0] + history[1] * history[1]
+                     + history[2] * history[2])
+    if length > delta_t_max:
+        scale = delta_t_max / length
+        for k in range(3):
+            history[k] *= scale
+        length = delta_t_max
+    return length
+
+
+@njit(cache=True)
+def tangential_force(history, history_length, vt_x, vt_y, vt_z, elastic_normal,
+                     total_normal, m_star, mu_s, c_t, delta_t_max):
+    """Tangential force on j (Eqs. 16-17 as in the module docstring) as (fx, fy, fz)."""
+    if delta_t_max <= 0.0:
+        return 0.0, 0.0, 0.0
+    z = min(history_length / delta_t_max, 1.0)
+    remaining = 1.0 - z
+    fx, fy, fz = 0.0, 0.0, 0.0
+    if history_length > 0.0:
+        elastic = mu_s * elastic_normal * (1.0 - remaining * np.sqrt(remaining))
+        scale = -elastic / history_length
+        fx, fy, fz = scale * history[0], scale * history[1], scale * history[2]
+    damping = c_t * np.sqrt(6.0 * mu_s * m_star * elastic_normal * np.sqrt(remaining)
+                            / delta_t_max)
+    fx -= damping * vt_x
+    fy -= damping * vt_y
+    fz -= damping * vt_z
+    magnitude = np.sqrt(fx * fx + fy * fy + fz * fz)
+    limit = mu_s * abs(total_normal)
+    if magnitude > limit:
+        scale = limit / magnitude
+        fx, fy, fz = fx * scale, fy * scale, fz * scale
+    return fx, fy, fz

@@ -1,0 +1,168 @@
+"""Rigid-body integrator: free rotors against Euler's equations, exact translation,
+time reversibility."""
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from pardem.dynamics.integrator import (angular_velocities, angular_momenta, drift_rotate,
+                                        kick, rotate_free, rotational_energy)
+from pardem.dynamics.rotation import quat_rotate_inverse, quat_to_matrix
+
+INERTIA = np.array([1.0, 2.0, 3.0])
+
+
+def body_momentum(q, l_world):
+    out = np.zeros(3)
+    quat_rotate_inverse(q, l_world, out)
+    return out
+
+
+def spin(omega_body, steps, dt, inertia=INERTIA):
+    """Free rotor from body-frame omega at q = 1; returns q history and body omega history."""
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    l_world = inertia * omega_body
+    inv_i = 1.0 / inertia
+    qs = np.empty((steps + 1, 4))
+    qs[0] = q
+    for s in range(steps):
+        rotate_free(q, l_world, inv_i, dt)
+        qs[s + 1] = q
+    return qs, l_world
+
+
+def test_free_asymmetric_rotor_conserves_energy_and_momentum():
+    omega0 = np.array([0.4, -0.7, 0.9])
+    dt, steps = 1e-3, 20000
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    pos, vel = np.zeros((1, 3)), np.zeros((1, 3))
+    quat = q.reshape(1, 4).copy()
+    omega_w = omega0.reshape(1, 3).copy()
+    l_w = np.zeros((1, 3))
+    inv_i = (1.0 / INERTIA).reshape(1, 3)
+    angular_momenta(quat, omega_w, inv_i, l_w)
+    assert np.allclose(l_w[0], INERTIA * omega0)
+    energy0 = rotational_energy(quat[0], l_w[0], inv_i[0])
+    l0 = l_w[0].copy()
+    worst = 0.0
+    for _ in range(steps):
+        drift_rotate(pos, vel, quat, l_w, inv_i, np.ones(1), dt)
+        worst = max(worst, abs(rotational_energy(quat[0], l_w[0], inv_i[0]) / energy0 - 1))
+    assert worst < 1e-6
+    assert np.allclose(l_w[0], l0, rtol=0, atol=1e-15)
+    # the body frame sees the same |L| and the world angular velocity round-trips
+    assert abs(np.linalg.norm(body_momentum(quat[0], l_w[0])) / np.linalg.norm(l0) - 1) < 1e-12
+    assert abs(np.linalg.norm(quat[0]) - 1) < 1e-14
+    angular_velocities(quat, l_w, inv_i, omega_w)
+    back = np.zeros((1, 3))
+    angular_momenta(quat, omega_w, inv_i, back)
+    assert np.allclose(back, l_w, rtol=1e-13)
+
+
+def crossing_period(t, signal):
+    """Mean time between successive zero crossings of the same direction."""
+    idx = np.nonzero((signal[:-1] > 0) & (signal[1:] <= 0))[0]
+    times = t[idx] + (t[idx + 1] - t[idx]) * signal[idx] / (signal[idx] - signal[idx + 1])
+    return np.diff(times).mean(), len(times)
+
+
+def test_intermediate_axis_flip_period_matches_euler_equations():
+    omega0 = np.array([1e-2, 1.0, 1e-2])
+    dt, steps = 4e-3, 40000  # 160 s: about four flip periods
+    qs, l_world = spin(omega0, steps, dt)
+    t = np.arange(steps + 1) * dt
+    omega2 = np.array([body_momentum(q, l_world)[1] for q in qs]) / INERTIA[1]
+    period, flips = crossing_period(t, omega2)
+    assert flips >= 4  # omega_2 really changes sign, again and again
+
+    def euler(_, w):
+        i1, i2, i3 = INERTIA
+        return [(i2 - i3) / i1 * w[1] * w[2], (i3 - i1) / i2 * w[2] * w[0],
+                (i1 - i2) / i3 * w[0] * w[1]]
+
+    ref = solve_ivp(euler, [0, t[-1]], omega0, t_eval=t, rtol=1e-11, atol=1e-13, method="DOP853")
+    ref_period, _ = crossing_period(ref.t, ref.y[1])
+    assert abs(period / ref_period - 1) < 0.01
+    assert np.all(np.abs(np.linalg.norm(qs, axis=1) - 1) < 1e-14)
+
+
+def test_symmetric_top_precession_rate():
+    inertia = np.array([1.0, 1.0, 2.5])
+    omega0 = np.array([0.3, 0.0, 1.0])
+    dt, steps = 1e-3, 10000
+    qs, l_world = spin(omega0, steps, dt, inertia)
+    t = np.arange(steps + 1) * dt
+    l_hat = l_world / np.linalg.norm(l_world)
+    # world: the symmetry axis circles L at |L| / I_1
+    basis_u = np.cross(l_hat, [0.0, 1.0, 0.0])
+    basis_u /= np.linalg.norm(basis_u)
+    basis_v = np.cross(l_hat, basis_u)
+    axis = np.empty((steps + 1, 3))
+    rot = np.zeros((3, 3))
+    for s, q in enumerate(qs):
+        quat_to_matrix(q, rot)
+        axis[s] = rot[:, 2]
+    phase = np.unwrap(np.arctan2(axis @ basis_v, axis @ basis_u))
+    rate = np.polyfit(t, phase, 1)[0]
+    assert abs(abs(rate) / (np.linalg.norm(l_world) / inertia[0]) - 1) < 1e-6
+    # body: omega_perp turns about axis 3 at (I_3 - I_1) / I_1 * omega_3 (Euler)
+    body = np.array([body_momentum(q, l_world) for q in qs]) / inertia
+    body_phase = np.unwrap(np.arctan2(body[:, 1], body[:, 0]))
+    body_rate = np.polyfit(t, body_phase, 1)[0]
+    assert abs(body_rate / ((inertia[2] - inertia[0]) / inertia[0] * omega0[2]) - 1) < 1e-6
+
+
+def test_translation_under_gravity_is_exact():
+    g = np.array([0.0, 0.0, -9.81])
+    x0 = np.array([[0.0, 0.0, 1.0], [0.3, -0.2, 0.5]])
+    v0 = np.array([[1.0, 0.0, 2.0], [0.0, -1.0, 0.0]])
+    pos, vel = x0.copy(), v0.copy()
+    quat = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
+    l_w, zero = np.zeros((2, 3)), np.zeros((2, 3))
+    inv_m, inv_i = np.ones(2), np.ones((2, 3))
+    dt, steps = 1e-3, 1000
+    for _ in range(steps):
+        kick(vel, l_w, zero, zero, inv_m, g, 0.5 * dt)
+        drift_rotate(pos, vel, quat, l_w, inv_i, inv_m, dt)
+        kick(vel, l_w, zero, zero, inv_m, g, 0.5 * dt)
+    t = steps * dt
+    assert np.allclose(pos, x0 + v0 * t + 0.5 * g * t**2, rtol=0, atol=1e-12)
+    assert np.allclose(vel, v0 + g * t, rtol=0, atol=1e-12)
+
+
+def test_kick_drift_is_time_reversible():
+    """Spring force and a pendulum torque (both depend on the pose only): forward n steps,
+    reverse the momenta, n steps more, and the initial state comes back."""
+    rng = np.random.default_rng(2)
+    n_bodies = 3
+    pos, vel = rng.normal(size=(n_bodies, 3)), rng.normal(size=(n_bodies, 3))
+    quat = rng.normal(size=(n_bodies, 4))
+    quat /= np.linalg.norm(quat, axis=1)[:, None]
+    l_w = rng.normal(size=(n_bodies, 3))
+    inv_m, inv_i = np.full(n_bodies, 0.5), 1.0 / np.array([[1.0, 2.0, 3.0]] * n_bodies)
+    g = np.array([0.0, 0.0, -9.81])
+    start = (pos.copy(), vel.copy(), quat.copy(), l_w.copy())
+    rot = np.zeros((3, 3))
+
+    def forces():
+        torque = np.empty((n_bodies, 3))
+        for b in range(n_bodies):
+            quat_to_matrix(quat[b], rot)
+            torque[b] = np.cross(rot[:, 2], [0.0, 0.0, -4.0])
+        return -3.0 * pos, torque
+
+    def run(steps, dt):
+        force, torque = forces()
+        for _ in range(steps):
+            kick(vel, l_w, force, torque, inv_m, g, 0.5 * dt)
+            drift_rotate(pos, vel, quat, l_w, inv_i, inv_m, dt)
+            force, torque = forces()
+            kick(vel, l_w, force, torque, inv_m, g, 0.5 * dt)
+
+    run(2000, 1e-3)
+    assert np.abs(pos - start[0]).max() > 0.1  # it really went somewhere
+    vel *= -1.0
+    l_w *= -1.0
+    run(2000, 1e-3)
+    assert np.allclose(pos, start[0], atol=1e-10)
+    assert np.allclose(-vel, start[1], atol=1e-10)
+    assert np.allclose(quat, start[2], atol=1e-10)
+    assert np.allclose(-l_w, start[3], atol=1e-10)

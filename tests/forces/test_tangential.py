@@ -1,0 +1,73 @@
+"""Tangential law: Mindlin spring up to the Coulomb limit, history projection."""
+import numpy as np
+
+from pardem.forces.effective import effective_shear_modulus
+from pardem.forces.normal import hertz_elastic_force
+from pardem.forces.tangential import (advance_history, max_tangential_displacement,
+                                      project_history, tangential_force)
+
+E, NU, R_STAR, M_STAR, MU = 1e8, 0.25, 1.25e-3, 8e-5, 0.3
+E_STAR = E / (2 * (1 - NU**2))
+SLIP = (2 - NU) / (2 * (1 - NU))
+DELTA = 2e-5
+
+
+def test_constant_slip_saturates_at_coulomb_limit():
+    f_e = hertz_elastic_force(DELTA, E_STAR, R_STAR)
+    d_max = max_tangential_displacement(MU, SLIP, DELTA)
+    v_t, dt = np.array([0.0, 0.01, 0.0]), d_max / 0.01 / 100  # reach d_max in 100 steps
+    hist = np.zeros(3)
+    previous = 0.0
+    for step in range(1, 201):
+        length = advance_history(hist, v_t[0], v_t[1], v_t[2], dt, d_max)
+        f = np.array(tangential_force(hist, length, 0.0, 0.0, 0.0, f_e, f_e, M_STAR, MU,
+                                      0.0, d_max))
+        z = min(step / 100, 1.0)
+        assert np.isclose(np.linalg.norm(f), MU * f_e * (1 - (1 - z) ** 1.5), rtol=1e-9)
+        assert f[1] < 0 and f[0] == 0 and f[2] == 0  # opposes the slip of j relative to i
+        assert np.linalg.norm(f) >= previous - 1e-15
+        previous = np.linalg.norm(f)
+    assert np.isclose(previous, MU * f_e, rtol=1e-14)
+    assert np.isclose(np.linalg.norm(hist), d_max, rtol=1e-14)  # stored history capped
+
+
+def test_initial_stiffness_is_mindlin():
+    # k_t = 3/2 mu F_n^e / delta_t,max must equal Mindlin's 8 G* a, a = sqrt(R* delta)
+    f_e = hertz_elastic_force(DELTA, E_STAR, R_STAR)
+    d_max = max_tangential_displacement(MU, SLIP, DELTA)
+    hist = np.array([1e-6 * d_max, 0.0, 0.0])
+    f = tangential_force(hist, hist[0], 0.0, 0.0, 0.0, f_e, f_e, M_STAR, MU, 0.0, d_max)
+    k_t = -f[0] / hist[0]
+    assert np.isclose(k_t, 8 * effective_shear_modulus(E, NU, E, NU) * np.sqrt(R_STAR * DELTA),
+                      rtol=1e-5)
+
+
+def test_damping_opposes_slip_and_total_is_capped():
+    f_e = hertz_elastic_force(DELTA, E_STAR, R_STAR)
+    d_max = max_tangential_displacement(MU, SLIP, DELTA)
+    hist = np.zeros(3)
+    f = np.array(tangential_force(hist, 0.0, 0.0, 0.0, -1e-3, f_e, f_e, M_STAR, MU, 0.3, d_max))
+    c_t = 0.3 * np.sqrt(6 * MU * M_STAR * f_e / d_max)
+    assert np.allclose(f, [0, 0, c_t * 1e-3], rtol=1e-12)
+    fast = np.array(tangential_force(hist, 0.0, 10.0, 0.0, 0.0, f_e, 0.5 * f_e, M_STAR, MU,
+                                     0.3, d_max))
+    assert np.isclose(np.linalg.norm(fast), MU * 0.5 * f_e, rtol=1e-14) and fast[0] < 0
+
+
+def test_projection_keeps_length_and_tangency():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        hist = rng.normal(size=3)
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        length = np.linalg.norm(hist)
+        before = hist.copy()
+        project_history(hist, n)
+        assert np.isclose(np.linalg.norm(hist), length, rtol=1e-13)
+        assert abs(hist @ n) < 1e-13 * length
+        # it is the rescaled projection, not another tangent vector
+        tangent = before - (before @ n) * n
+        assert np.allclose(hist / length, tangent / np.linalg.norm(tangent), atol=1e-13)
+    hist = np.array([0.0, 0.0, 2.0])
+    project_history(hist, np.array([0.0, 0.0, 1.0]))
+    assert np.all(hist == 0.0)
