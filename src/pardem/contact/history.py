@@ -1,0 +1,119 @@
+"""Contact history, one row per element pair, aligned with the element-pair list.
+
+Keys (P, 2) int64 are those of `broad.element_pair_keys`:
+[id_i << 20 | elem_local_i, id_j << 20 | elem_local_j], sorted lexicographically (the
+pair list is built in that order). Between rebuilds row p belongs to element pair p
+(O(1) lookup); at a rebuild `carry` moves every surviving row to its new index by key.
+
+Float columns (P, N_FLOAT):
+    0-2  TANGENTIAL   accumulated tangential spring delta_t (world frame, kept in the
+                      current tangent plane by the force law)
+    3-5  MIDWAY       warm-start midway point X0 in body i's own frame, relative to
+                      its centre of mass (survives migration)
+    6    LAMBDA       warm-start Newton multiplier lambda
+Int columns (P, N_INT):
+    0    AXIS         cached OBB separating axis (obb.NO_AXIS = -1: none)
+    1    WARM_VALID   1 when MIDWAY and LAMBDA hold a converged solution
+    2    TOUCHING     1 when the pair touched at the last evaluation
+
+A fresh row is all zeros except AXIS = -1 (so no axis is wrongly preferred).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pardem.contact.broad import ELEMENT_BITS
+from pardem.contact.obb import NO_AXIS
+
+TANGENTIAL = slice(0, 3)
+MIDWAY = slice(3, 6)
+LAMBDA = 6
+N_FLOAT = 7
+
+AXIS = 0
+WARM_VALID = 1
+TOUCHING = 2
+N_INT = 3
+
+_KEY_DTYPE = np.dtype([("first", "<i8"), ("second", "<i8")])
+
+
+def _as_records(keys: np.ndarray) -> np.ndarray:
+    """View (P, 2) int64 keys as P records that compare lexicographically."""
+    return np.ascontiguousarray(keys, dtype=np.int64).view(_KEY_DTYPE).reshape(-1)
+
+
+def fresh_rows(n: int) -> tuple[np.ndarray, np.ndarray]:
+    floats = np.zeros((n, N_FLOAT), dtype=np.float64)
+    ints = np.zeros((n, N_INT), dtype=np.int64)
+    ints[:, AXIS] = NO_AXIS
+    return floats, ints
+
+
+@dataclass
+class ContactHistory:
+    """Parallel arrays: keys (P, 2) sorted, floats (P, N_FLOAT), ints (P, N_INT)."""
+
+    keys: np.ndarray
+    floats: np.ndarray
+    ints: np.ndarray
+
+    @classmethod
+    def empty(cls) -> "ContactHistory":
+        return cls.fresh(np.empty((0, 2), dtype=np.int64))
+
+    @classmethod
+    def fresh(cls, keys: np.ndarray) -> "ContactHistory":
+        floats, ints = fresh_rows(keys.shape[0])
+        return cls(np.ascontiguousarray(keys, dtype=np.int64), floats, ints)
+
+    def __len__(self) -> int:
+        return self.keys.shape[0]
+
+    def carry(self, new_keys: np.ndarray) -> "ContactHistory":
+        """History aligned with new_keys (sorted): surviving keys keep their rows, new
+        keys get fresh rows, keys absent from new_keys are dropped."""
+        new_keys = np.ascontiguousarray(new_keys, dtype=np.int64)
+        result = ContactHistory.fresh(new_keys)
+        if len(self) == 0 or new_keys.shape[0] == 0:
+            return result
+        old = _as_records(self.keys)
+        new = _as_records(new_keys)
+        where = np.searchsorted(old, new)
+        inside = where < old.shape[0]
+        found = np.zeros(new.shape[0], dtype=bool)
+        found[inside] = old[where[inside]] == new[inside]
+        result.floats[found] = self.floats[where[found]]
+        result.ints[found] = self.ints[where[found]]
+        return result
+
+    def body_ids(self, side: int = 0) -> np.ndarray:
+        """Global id of body i (side 0) or body j (side 1) of each row."""
+        return self.keys[:, side] >> ELEMENT_BITS
+
+    def pack(self, body_ids: np.ndarray) -> "ContactHistory":
+        """Rows whose canonical first body is in body_ids (they travel with that body)."""
+        mask = np.isin(self.body_ids(0), np.asarray(body_ids, dtype=np.int64))
+        return ContactHistory(self.keys[mask], self.floats[mask], self.ints[mask])
+
+    def without(self, body_ids: np.ndarray) -> "ContactHistory":
+        """This history less the rows `pack(body_ids)` returns (after they are sent)."""
+        keep = ~np.isin(self.body_ids(0), np.asarray(body_ids, dtype=np.int64))
+        return ContactHistory(self.keys[keep], self.floats[keep], self.ints[keep])
+
+    def unpack(self, received: "ContactHistory") -> "ContactHistory":
+        """Merge received rows; a key held on both sides keeps this rank's row (both
+        ranks evaluated the pair identically). The result is sorted by key."""
+        keys = np.concatenate([self.keys, received.keys])
+        floats = np.concatenate([self.floats, received.floats])
+        ints = np.concatenate([self.ints, received.ints])
+        records = _as_records(keys)
+        # A stable sort puts this rank's row first among equal keys.
+        order = np.argsort(records, kind="stable")
+        sorted_records = records[order]
+        first = np.ones(order.shape[0], dtype=bool)
+        first[1:] = sorted_records[1:] != sorted_records[:-1]
+        order = order[first]
+        return ContactHistory(keys[order], floats[order], ints[order])

@@ -1,0 +1,119 @@
+"""Contact history: carry by key across rebuilds, fresh rows, pack / unpack by body."""
+from __future__ import annotations
+
+import numpy as np
+
+from pardem.contact.broad import ELEMENT_BITS, element_pair_keys, expand_element_pairs, find_body_pairs
+from pardem.contact.history import AXIS, LAMBDA, N_FLOAT, N_INT, TOUCHING, ContactHistory
+from pardem.contact.obb import NO_AXIS
+
+
+def sorted_unique_keys(rng, n, id_range=50):
+    ids = rng.integers(0, id_range, size=(n, 2))
+    ids.sort(axis=1)
+    elems = rng.integers(0, 4, size=(n, 2))
+    keys = (ids << ELEMENT_BITS) | elems
+    keys = np.unique(keys, axis=0)  # lexicographic sort, duplicates removed
+    return keys[keys[:, 0] >> ELEMENT_BITS != keys[:, 1] >> ELEMENT_BITS]
+
+
+def filled_history(rng, keys):
+    history = ContactHistory.fresh(keys)
+    history.floats[:] = rng.normal(size=history.floats.shape)
+    history.ints[:] = rng.integers(-1, 15, size=history.ints.shape)
+    return history
+
+
+def as_dict(history):
+    return {tuple(k): (f.tolist(), i.tolist()) for k, f, i in zip(history.keys, history.floats, history.ints)}
+
+
+def test_carry_moves_rows_by_key_fresh_for_new_drops_old():
+    rng = np.random.default_rng(0)
+    old = filled_history(rng, sorted_unique_keys(rng, 600))
+    survivors = old.keys[rng.random(len(old)) < 0.6]
+    newcomers = sorted_unique_keys(rng, 300, id_range=80)
+    new_keys = np.unique(np.concatenate([survivors, newcomers]), axis=0)
+    carried = old.carry(new_keys)
+    assert np.array_equal(carried.keys, new_keys)
+    assert carried.floats.shape == (len(new_keys), N_FLOAT) and carried.ints.shape == (len(new_keys), N_INT)
+    before = as_dict(old)
+    n_carried = 0
+    for key, floats, ints in zip(carried.keys, carried.floats, carried.ints):
+        if tuple(key) in before:
+            assert (floats.tolist(), ints.tolist()) == before[tuple(key)]  # bit-exact
+            n_carried += 1
+        else:
+            assert not floats.any()
+            assert ints[AXIS] == NO_AXIS and not np.delete(ints, AXIS).any()
+    assert n_carried == len({tuple(k) for k in new_keys} & set(before))
+    assert n_carried > 100 and len(new_keys) - n_carried > 50
+
+
+def test_carry_edge_cases():
+    rng = np.random.default_rng(1)
+    keys = sorted_unique_keys(rng, 50)
+    assert len(ContactHistory.empty().carry(keys)) == len(keys)
+    assert len(filled_history(rng, keys).carry(np.empty((0, 2), dtype=np.int64))) == 0
+    # A key beyond every old key must not read past the end.
+    old = filled_history(rng, keys[:-1])
+    carried = old.carry(keys)
+    assert not carried.floats[-1].any()
+
+
+def test_pack_without_unpack_roundtrip():
+    rng = np.random.default_rng(2)
+    history = filled_history(rng, sorted_unique_keys(rng, 500))
+    leaving = np.array([3, 17, 29, 41])
+    sent = history.pack(leaving)
+    assert np.all(np.isin(sent.keys[:, 0] >> ELEMENT_BITS, leaving))
+    kept = history.without(leaving)
+    assert len(sent) + len(kept) == len(history) and len(sent) > 0
+    assert not np.any(np.isin(kept.keys[:, 0] >> ELEMENT_BITS, leaving))
+    rebuilt = kept.unpack(sent)
+    assert as_dict(rebuilt) == as_dict(history)
+    assert np.array_equal(rebuilt.keys, history.keys)  # sorted again
+
+
+def test_unpack_keeps_own_row_for_a_shared_key():
+    rng = np.random.default_rng(3)
+    mine = filled_history(rng, sorted_unique_keys(rng, 100))
+    theirs = filled_history(rng, mine.keys[::3].copy())
+    merged = mine.unpack(theirs)
+    assert as_dict(merged) == as_dict(mine)
+
+
+def test_history_follows_pairs_through_a_rebuild():
+    # Build, tag each pair's row with its own key, move, rebuild, carry: every surviving
+    # pair still finds its own tag; the new pairs are fresh.
+    rng = np.random.default_rng(4)
+    n = 300
+    start = np.array([0, 1, 3], dtype=np.int64)  # a single and a two-element shape
+    offset = np.array([[0.0, 0, 0], [0.15, 0, 0], [-0.15, 0, 0]])
+    elem_radius = np.array([0.3, 0.18, 0.18])
+    shape_radius = np.array([0.3, 0.33])
+    position = rng.uniform(0.0, 4.0, size=(n, 3))
+    quaternion = np.tile([1.0, 0, 0, 0], (n, 1))
+    shape = rng.integers(0, 2, size=n).astype(np.int64)
+    gid = rng.permutation(n).astype(np.int64)
+
+    def keys_at(pos, rows):
+        body_pairs = find_body_pairs(pos[rows], shape_radius[shape[rows]], gid[rows], n, 0.05)
+        pairs = expand_element_pairs(body_pairs, pos[rows], quaternion, shape[rows], start, offset,
+                                     elem_radius, 0.05)
+        return element_pair_keys(pairs, gid[rows], shape[rows], start)
+
+    keys = keys_at(position, np.arange(n))
+    history = ContactHistory.fresh(keys)
+    history.floats[:, LAMBDA] = keys[:, 0] * 1.0e-3 + keys[:, 1] * 1.0e-9
+    history.ints[:, TOUCHING] = 1
+    moved = position + rng.normal(size=(n, 3)) * 0.1
+    shuffled_rows = rng.permutation(n)  # rows reorder at a rebuild (migration)
+    new_keys = keys_at(moved, shuffled_rows)
+    carried = history.carry(new_keys)
+    survived = carried.ints[:, TOUCHING] == 1
+    assert survived.sum() > 50 and (~survived).sum() > 10
+    assert np.array_equal(carried.floats[survived, LAMBDA],
+                          new_keys[survived, 0] * 1.0e-3 + new_keys[survived, 1] * 1.0e-9)
+    old_set = {tuple(k) for k in keys}
+    assert all((tuple(k) in old_set) == s for k, s in zip(new_keys, survived))
