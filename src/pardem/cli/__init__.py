@@ -75,6 +75,10 @@ def _dispatch(args: argparse.Namespace, console: Console) -> int:
         from pardem.cli.check import check_command
 
         return check_command(args, console)
+    if args.command == "info":
+        from pardem.cli.info import info_command
+
+        return info_command(args, console)
     if args.command in (None, "run"):
         from pardem.cli.run import run_command
 

@@ -1,4 +1,4 @@
-"""Commands whose parser exists but whose implementation does not yet: info, analyze, render."""
+"""Commands whose parser exists but whose implementation does not yet: analyze, render."""
 from __future__ import annotations
 
 import argparse
