@@ -82,11 +82,11 @@ def obb_separating_axis(rot_i, centre_i, half_i, rot_j, centre_j, half_j, cached
     centre_gap = np.empty(3)
     for d in range(3):
         centre_gap[d] = centre_j[d] - centre_i[d]
-    return _box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached_axis)
+    return box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached_axis)
 
 
 @njit(cache=True)
-def _box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached_axis):
+def box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached_axis):
     if 0 <= cached_axis < N_AXES:
         if _gap_on_axis(cached_axis, rot_i, half_i, rot_j, half_j, centre_gap) > 0.0:
             return cached_axis
@@ -159,7 +159,7 @@ def _support_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cache
 
 
 @njit(cache=True)
-def _pose_element(body_rot, position, elem_rot, offset, box_lo, box_hi, rot_out, origin_out,
+def pose_element_box(body_rot, position, elem_rot, offset, box_lo, box_hi, rot_out, origin_out,
                   centre_out, half_out):
     """World axes, origin, box centre and half extents of one element."""
     for r in range(3):
@@ -214,9 +214,9 @@ def obb_sweep(element_pairs, position, quaternion, elem_params, elem_offset, ele
         a = element_pairs[p, 1]
         j = element_pairs[p, 2]
         b = element_pairs[p, 3]
-        _pose_element(body_rot[i], position[i], elem_rot[a], elem_offset[a], elem_box_lo[a],
+        pose_element_box(body_rot[i], position[i], elem_rot[a], elem_offset[a], elem_box_lo[a],
                       elem_box_hi[a], rot_i, origin_i, centre_i, half_i)
-        _pose_element(body_rot[j], position[j], elem_rot[b], elem_offset[b], elem_box_lo[b],
+        pose_element_box(body_rot[j], position[j], elem_rot[b], elem_offset[b], elem_box_lo[b],
                       elem_box_hi[b], rot_j, origin_j, centre_j, half_j)
         for d in range(3):
             centre_gap[d] = centre_j[d] - centre_i[d]
@@ -228,9 +228,9 @@ def obb_sweep(element_pairs, position, quaternion, elem_params, elem_offset, ele
             found = _support_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
                                              origin_gap, cached, axis, local, point)
             if found == NO_AXIS:
-                found = _box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, NO_AXIS)
+                found = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, NO_AXIS)
         else:
-            found = _box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached)
+            found = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached)
             if refine and found == NO_AXIS:
                 found = _support_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
                                                  origin_gap, NO_AXIS, axis, local, point)

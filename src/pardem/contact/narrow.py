@@ -1,0 +1,598 @@
+"""Narrow phase: the midway-point contact of two superquadric elements (seed Eqs. 12-13).
+
+For elements i and j with shape functions F_i, F_j in world coordinates,
+F_k(X) = f_k(R_k^T (X - x_k)) (x_k, R_k: the element's world origin and rotation), the
+midway point X0 and the multiplier lambda solve (Eq. 12)
+
+    grad F_i(X) + lambda^2 grad F_j(X) = 0,     F_i(X) - F_j(X) = 0,
+
+by Newton on (X, lambda) with the 4x4 system of Eq. 13. The elements touch when
+F_i(X0) < 0 (then also F_j(X0) < 0). With n = grad F_i / |grad F_i| (from i towards j)
+the surface points are X_i = X0 + gamma n (gamma > 0: leaving i along its outward
+normal) and X_j = X0 + tau n (tau < 0: j's outward normal at X0 is -n); each comes from
+a 1-D Newton iteration, and the overlap is delta = gamma - tau. The contact point is the
+midpoint (X_i + X_j) / 2. A pair that does not touch gets the same construction, which
+then gives gamma < 0 < tau and a negative overlap: the separation along n.
+
+Robustness (docs/physics.md, "Contact detection"):
+- Newton runs on G_k = (F_k + 1)^(1/m) - 1 with ONE exponent m shared by both elements
+  (m = min(n1_i, n1_j) when max(n1) >= `distance_min_blockiness`, else m = 1, raw F).
+  G is a monotone function of F, the same for both, so G_i = G_j iff F_i = F_j and
+  grad G_k is parallel to grad F_k: the solution X0 of Eq. 12 and even lambda are
+  unchanged, only the iteration is better conditioned (G + 1 is near homogeneous of
+  degree one, where grad F explodes as n grows).
+- Unknowns scaled by the smaller equal-volume radius s, residual made dimensionless:
+  r = (s (grad G_i + lambda^2 grad G_j), G_i - G_j); convergence when max |r| < tol.
+- Newton steps capped (|dX| <= STEP_CAP * s, |dlambda| <= LAMBDA_STEP_CAP * lambda),
+  then a backtracking line search on |r|^2.
+- Near-singular 4x4 systems (flat face on flat face) are re-solved with the position
+  block regularised, A + mu I (Levenberg-Marquardt-like).
+- Warm start from the previous step's X0 and lambda; a new pair starts from the
+  closed-form midway point of the equal-volume spheres, morphed towards the true shapes
+  over `morph_steps` intermediate shapes (semi-axes from the sphere radius, blockiness
+  from 2, linearly), each solved to the loose MORPH_TOLERANCE.
+- Fallback chain, every step reported in the status code (never silently dropped):
+  warm start fails -> cold morphed start (STATUS_RETRY_CONVERGED); cold fails too ->
+  the last iterate if both G < 0 there (STATUS_LAST_ITERATE), else the contact of the
+  two equal-volume spheres (STATUS_SPHERE_FALLBACK).
+Fast path: two spheres (n1 = n2 = 2 and six equal semi-axes) are solved analytically.
+Integer blockiness uses the repeated-squaring branch inside pardem.shapes.kernels.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from pardem.shapes.kernels import shape_function_grad, shape_function_grad_hess
+from pardem.shapes.quaternion import quat_to_matrix
+
+STATUS_CONVERGED = 0
+STATUS_LAST_ITERATE = 1
+STATUS_SPHERE_FALLBACK = 2
+STATUS_RETRY_CONVERGED = 3
+
+# Defaults chosen with benchmarks/bench_narrow.py (table in docs/internals.md, "Contact").
+DEFAULT_TOLERANCE = 1e-10
+DEFAULT_MAX_ITERATIONS = 40
+DEFAULT_MORPH_STEPS = 2
+DEFAULT_DISTANCE_MIN_BLOCKINESS = 2.0
+
+STEP_CAP = 0.5  # largest Newton step in X, in units of the smaller equal-volume radius
+LAMBDA_STEP_CAP = 0.5  # largest relative change of lambda per step (keeps it > 0)
+LINE_SEARCH_HALVINGS = 6
+MORPH_TOLERANCE = 1e-3  # intermediate morph shapes need only a rough solution
+MORPH_MAX_ITERATIONS = 8
+SINGULAR_PIVOT = 1e-12  # |pivot| / max |entry| below this: regularise the 4x4 solve
+REGULARISATION = 1e-8  # mu / max |entry| of the regularised solve
+SURFACE_MAX_ITERATIONS = 60
+DENSITY_FLOOR = 1e-300  # keeps h^(1/m - 1) finite at an element's exact centre
+
+WORK_ROWS = 16  # rows of the (WORK_ROWS, 3) scratch array, see make_workspace
+
+
+def make_workspace():
+    """Scratch arrays for one solver instance: (work (16, 3), system (4, 5), morph (2, 8)).
+
+    Allocated once per sweep, so the per-pair code allocates nothing.
+    """
+    return np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8))
+
+
+# --------------------------------------------------------------------------- poses
+
+
+@njit(cache=True)
+def quat_multiply(a, b, out):
+    """Hamilton product out = a b of quaternions (w, x, y, z): rotate by b, then by a."""
+    w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
+    x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
+    y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
+    z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
+    out[0] = w
+    out[1] = x
+    out[2] = y
+    out[3] = z
+
+
+@njit(cache=True)
+def element_pose(position, body_quat, elem_offset, elem_quat, body_rot, quat_buf, origin, rot):
+    """World origin and rotation of an element: x = position + R_b offset, R = R_b R_e.
+
+    offset is relative to the body's centroid (ShapeTable.elem_offset), so position is
+    the centre of mass (docs/internals.md conventions).
+    """
+    quat_to_matrix(body_quat, body_rot)
+    for a in range(3):
+        origin[a] = position[a] + body_rot[a, 0] * elem_offset[0] + body_rot[a, 1] * elem_offset[1] + body_rot[a, 2] * elem_offset[2]
+    quat_multiply(body_quat, elem_quat, quat_buf)
+    quat_to_matrix(quat_buf, rot)
+
+
+# ------------------------------------------------------------------ shape in world
+
+
+@njit(cache=True)
+def to_own_frame(origin, rot, X):
+    """R^T (X - origin) as a tuple (x, y, z)."""
+    dx = X[0] - origin[0]
+    dy = X[1] - origin[1]
+    dz = X[2] - origin[2]
+    return (
+        rot[0, 0] * dx + rot[1, 0] * dy + rot[2, 0] * dz,
+        rot[0, 1] * dx + rot[1, 1] * dy + rot[2, 1] * dz,
+        rot[0, 2] * dx + rot[1, 2] * dy + rot[2, 2] * dz,
+    )
+
+
+@njit(cache=True)
+def common_exponent_transform(F, grad, hess, exponent):
+    """G = (F + 1)^(1/m) - 1 with grad G, Hess G in place (physics.md, distance-like G).
+
+    grad G = c grad F, Hess G = c (Hess F + (1/m - 1) grad F grad F^T / h),
+    c = h^(1/m - 1) / m, h = F + 1. m = 1 leaves F unchanged.
+    """
+    if exponent == 1.0:
+        return F
+    h = max(F + 1.0, DENSITY_FLOOR)
+    inv_m = 1.0 / exponent
+    root = h**inv_m
+    c = inv_m * root / h
+    curvature = (inv_m - 1.0) / h
+    for a in range(3):
+        for b in range(3):
+            hess[a, b] = c * (hess[a, b] + curvature * grad[a] * grad[b])
+    for a in range(3):
+        grad[a] *= c
+    return root - 1.0
+
+
+@njit(cache=True)
+def world_value_grad_hess(params, origin, rot, X, exponent, g_own, h_own, grad, hess):
+    """G_k(X) in world coordinates with grad = R grad_own, hess = R H_own R^T (Eq. 13)."""
+    x, y, z = to_own_frame(origin, rot, X)
+    F = shape_function_grad_hess(params, x, y, z, g_own, h_own)
+    G = common_exponent_transform(F, g_own, h_own, exponent)
+    for a in range(3):
+        grad[a] = rot[a, 0] * g_own[0] + rot[a, 1] * g_own[1] + rot[a, 2] * g_own[2]
+    # hess = R (H R^T): T = H R^T column by column, then the upper triangle of R T
+    t00 = h_own[0, 0] * rot[0, 0] + h_own[0, 1] * rot[0, 1] + h_own[0, 2] * rot[0, 2]
+    t10 = h_own[1, 0] * rot[0, 0] + h_own[1, 1] * rot[0, 1] + h_own[1, 2] * rot[0, 2]
+    t20 = h_own[2, 0] * rot[0, 0] + h_own[2, 1] * rot[0, 1] + h_own[2, 2] * rot[0, 2]
+    t01 = h_own[0, 0] * rot[1, 0] + h_own[0, 1] * rot[1, 1] + h_own[0, 2] * rot[1, 2]
+    t11 = h_own[1, 0] * rot[1, 0] + h_own[1, 1] * rot[1, 1] + h_own[1, 2] * rot[1, 2]
+    t21 = h_own[2, 0] * rot[1, 0] + h_own[2, 1] * rot[1, 1] + h_own[2, 2] * rot[1, 2]
+    t02 = h_own[0, 0] * rot[2, 0] + h_own[0, 1] * rot[2, 1] + h_own[0, 2] * rot[2, 2]
+    t12 = h_own[1, 0] * rot[2, 0] + h_own[1, 1] * rot[2, 1] + h_own[1, 2] * rot[2, 2]
+    t22 = h_own[2, 0] * rot[2, 0] + h_own[2, 1] * rot[2, 1] + h_own[2, 2] * rot[2, 2]
+    hess[0, 0] = rot[0, 0] * t00 + rot[0, 1] * t10 + rot[0, 2] * t20
+    hess[0, 1] = rot[0, 0] * t01 + rot[0, 1] * t11 + rot[0, 2] * t21
+    hess[0, 2] = rot[0, 0] * t02 + rot[0, 1] * t12 + rot[0, 2] * t22
+    hess[1, 1] = rot[1, 0] * t01 + rot[1, 1] * t11 + rot[1, 2] * t21
+    hess[1, 2] = rot[1, 0] * t02 + rot[1, 1] * t12 + rot[1, 2] * t22
+    hess[2, 2] = rot[2, 0] * t02 + rot[2, 1] * t12 + rot[2, 2] * t22
+    hess[1, 0] = hess[0, 1]
+    hess[2, 0] = hess[0, 2]
+    hess[2, 1] = hess[1, 2]
+    return G
+
+
+# ---------------------------------------------------------------- 4x4 linear solve
+
+
+@njit(cache=True)
+def solve_augmented_4x4(system):
+    """Gaussian elimination with partial pivoting on system (4, 5) = [M | rhs], in place.
+
+    The solution is left in system[:, 4]. Returns min |pivot| / max |M entry| (0 for an
+    exactly singular M, when the solution is not written).
+    """
+    largest = 0.0
+    for r in range(4):
+        for c in range(4):
+            largest = max(largest, abs(system[r, c]))
+    if largest == 0.0:
+        return 0.0
+    smallest_pivot = math.inf
+    for k in range(4):
+        p = k
+        for r in range(k + 1, 4):
+            if abs(system[r, k]) > abs(system[p, k]):
+                p = r
+        if p != k:
+            for c in range(k, 5):
+                t = system[k, c]
+                system[k, c] = system[p, c]
+                system[p, c] = t
+        pivot = system[k, k]
+        smallest_pivot = min(smallest_pivot, abs(pivot))
+        if pivot == 0.0:
+            return 0.0
+        for r in range(k + 1, 4):
+            f = system[r, k] / pivot
+            if f != 0.0:
+                for c in range(k + 1, 5):
+                    system[r, c] -= f * system[k, c]
+    for k in range(3, -1, -1):
+        s = system[k, 4]
+        for c in range(k + 1, 4):
+            s -= system[k, c] * system[c, 4]
+        system[k, 4] = s / system[k, k]
+    return smallest_pivot / largest
+
+
+@njit(cache=True)
+def fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, mu, system):
+    """Scaled Eq. 13 in system (4, 5) for the unknowns (dX / scale, dlambda); returns max |M|.
+
+    [[s^2 (H_i + l^2 H_j) + mu I, 2 l s g_j], [s (g_i - g_j)^T, 0]] | -[s (g_i + l^2 g_j), G_i - G_j]
+    """
+    l2 = lam * lam
+    s2 = scale * scale
+    for a in range(3):
+        for b in range(3):
+            system[a, b] = s2 * (hess_i[a, b] + l2 * hess_j[a, b])
+        system[a, a] += mu
+        system[a, 3] = 2.0 * lam * scale * grad_j[a]
+        system[3, a] = scale * (grad_i[a] - grad_j[a])
+        system[a, 4] = -scale * (grad_i[a] + l2 * grad_j[a])
+    system[3, 3] = 0.0
+    system[3, 4] = -(G_i - G_j)
+    largest = 0.0
+    for r in range(4):
+        for c in range(4):
+            largest = max(largest, abs(system[r, c]))
+    return largest
+
+
+@njit(cache=True)
+def residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale):
+    """|r|^2 and max |r| of the scaled residual of Eq. 12."""
+    l2 = lam * lam
+    d = G_i - G_j
+    total = d * d
+    worst = abs(d)
+    for a in range(3):
+        r = scale * (grad_i[a] + l2 * grad_j[a])
+        total += r * r
+        worst = max(worst, abs(r))
+    return total, worst
+
+
+# ------------------------------------------------------------------------- Newton
+
+
+@njit(cache=True)
+def midway_point_newton(p_i, o_i, R_i, p_j, o_j, R_j, exponent, scale, X, lam, tolerance, max_iterations, work, system):
+    """Solve Eq. 12 by the capped, line-searched, regularised Newton iteration of Eq. 13.
+
+    X (world, float64[3]) holds the start and receives the last iterate; lam is the
+    start multiplier. Returns (converged, iterations, lambda, G_i, G_j) at the last
+    iterate; work rows 2/3-5 and 6/7-9 then hold the world gradients/Hessians of i and j.
+    """
+    g_own = work[0]
+    h_own = work[10:13]
+    grad_i = work[2]
+    hess_i = work[3:6]
+    grad_j = work[6]
+    hess_j = work[7:10]
+    X_old = work[1]
+    G_i = world_value_grad_hess(p_i, o_i, R_i, X, exponent, g_own, h_own, grad_i, hess_i)
+    G_j = world_value_grad_hess(p_j, o_j, R_j, X, exponent, g_own, h_own, grad_j, hess_j)
+    merit, worst = residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale)
+    if worst < tolerance:
+        return True, 0, lam, G_i, G_j
+    for iteration in range(1, max_iterations + 1):
+        largest = fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, 0.0, system)
+        if solve_augmented_4x4(system) < SINGULAR_PIVOT:
+            # flat on flat: tangential curvature ~ 0; damp the position block
+            fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, REGULARISATION * largest, system)
+            solve_augmented_4x4(system)
+        du0 = system[0, 4]
+        du1 = system[1, 4]
+        du2 = system[2, 4]
+        dlam = system[3, 4]
+        step = math.sqrt(du0 * du0 + du1 * du1 + du2 * du2)
+        if not (step < math.inf and abs(dlam) < math.inf):
+            return False, iteration, lam, G_i, G_j
+        if step > STEP_CAP:
+            f = STEP_CAP / step
+            du0 *= f
+            du1 *= f
+            du2 *= f
+        lam_cap = LAMBDA_STEP_CAP * abs(lam)
+        if dlam > lam_cap:
+            dlam = lam_cap
+        elif dlam < -lam_cap:
+            dlam = -lam_cap
+        X_old[0] = X[0]
+        X_old[1] = X[1]
+        X_old[2] = X[2]
+        lam_old = lam
+        alpha = 1.0
+        for halving in range(LINE_SEARCH_HALVINGS + 1):
+            X[0] = X_old[0] + alpha * scale * du0
+            X[1] = X_old[1] + alpha * scale * du1
+            X[2] = X_old[2] + alpha * scale * du2
+            lam = lam_old + alpha * dlam
+            G_i = world_value_grad_hess(p_i, o_i, R_i, X, exponent, g_own, h_own, grad_i, hess_i)
+            G_j = world_value_grad_hess(p_j, o_j, R_j, X, exponent, g_own, h_own, grad_j, hess_j)
+            new_merit, worst = residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale)
+            # Armijo test on |r|^2; the last halving is taken anyway to keep moving
+            if new_merit <= (1.0 - 1e-4 * alpha) * merit:
+                break
+            alpha *= 0.5
+        merit = new_merit
+        if worst < tolerance:
+            return True, iteration, lam, G_i, G_j
+    return False, max_iterations, lam, G_i, G_j
+
+
+@njit(cache=True)
+def sphere_midway_point(c_i, r_i, c_j, r_j, X):
+    """Closed-form Eq. 12 for two spheres: X on the centre line at r_i / (r_i + r_j).
+
+    F_k = |X - c_k|^2 / r_k^2 - 1 are equal there, and lambda^2 = r_j / r_i.
+    Returns lambda. Coincident centres: X = c_i.
+    """
+    f = r_i / (r_i + r_j)
+    for a in range(3):
+        X[a] = c_i[a] + f * (c_j[a] - c_i[a])
+    return math.sqrt(r_j / r_i)
+
+
+@njit(cache=True)
+def morph_params(params, radius, t, out):
+    """Shape at morph parameter t in [0, 1]: semi-axes radius + t (r - radius), n = 2 + t (n - 2)."""
+    for a in range(6):
+        out[a] = radius + t * (params[a] - radius)
+    out[6] = 2.0 + t * (params[6] - 2.0)
+    out[7] = 2.0 + t * (params[7] - 2.0)
+
+
+@njit(cache=True)
+def pair_exponent(p_i, p_j, distance_min_blockiness):
+    """Shared exponent m of G = (F + 1)^(1/m) - 1: min(n1) if max(n1) >= the switch, else 1."""
+    if max(p_i[6], p_j[6]) >= distance_min_blockiness:
+        return min(p_i[6], p_j[6])
+    return 1.0
+
+
+@njit(cache=True)
+def cold_start_newton(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
+    """Sphere start (sphere_midway_point) morphed over morph_steps shapes, then the true pair.
+
+    Returns (converged, iterations, lambda, G_i, G_j) of the final (true-shape) solve.
+    """
+    lam = sphere_midway_point(o_i, r_i, o_j, r_j, X)
+    total = 0
+    m_i = morph[0]
+    m_j = morph[1]
+    for k in range(1, morph_steps + 1):
+        t = k / (morph_steps + 1.0)
+        morph_params(p_i, r_i, t, m_i)
+        morph_params(p_j, r_j, t, m_j)
+        exponent = pair_exponent(m_i, m_j, distance_min_blockiness)
+        ok, its, lam_k, G_i, G_j = midway_point_newton(m_i, o_i, R_i, m_j, o_j, R_j, exponent, scale, X, lam, MORPH_TOLERANCE, MORPH_MAX_ITERATIONS, work, system)
+        total += its
+        if lam_k == lam_k and X[0] == X[0] and X[1] == X[1] and X[2] == X[2]:
+            lam = abs(lam_k)
+        else:  # a stage blew up: restart the next one from the spheres
+            lam = sphere_midway_point(o_i, r_i, o_j, r_j, X)
+    exponent = pair_exponent(p_i, p_j, distance_min_blockiness)
+    ok, its, lam, G_i, G_j = midway_point_newton(p_i, o_i, R_i, p_j, o_j, R_j, exponent, scale, X, lam, tolerance, max_iterations, work, system)
+    return ok, total + its, lam, G_i, G_j
+
+
+# ------------------------------------------------------------------ surface points
+
+
+@njit(cache=True)
+def surface_distance(params, origin, rot, X0, n, direction, length_tolerance, grad):
+    """t with X0 + t n on the element's surface, by 1-D Newton on the gauge G = h^(1/n1) - 1.
+
+    The seed's gamma/tau iteration (after Eq. 13) on G instead of F: G is convex, so from
+    t = 0 (G < 0, slope towards `direction` = +1 or -1) the first step lands beyond the
+    root and the rest converge monotonically. Returns (t, ok); ok is False if the slope
+    has the wrong sign or the iteration does not settle.
+    """
+    x0, y0, z0 = to_own_frame(origin, rot, X0)
+    nx = rot[0, 0] * n[0] + rot[1, 0] * n[1] + rot[2, 0] * n[2]
+    ny = rot[0, 1] * n[0] + rot[1, 1] * n[1] + rot[2, 1] * n[2]
+    nz = rot[0, 2] * n[0] + rot[1, 2] * n[1] + rot[2, 2] * n[2]
+    inv_n1 = 1.0 / params[6]
+    t = 0.0
+    for iteration in range(SURFACE_MAX_ITERATIONS):
+        F = shape_function_grad(params, x0 + t * nx, y0 + t * ny, z0 + t * nz, grad)
+        h = max(F + 1.0, DENSITY_FLOOR)
+        root = h**inv_n1
+        slope = inv_n1 * root / h * (grad[0] * nx + grad[1] * ny + grad[2] * nz)
+        if iteration == 0 and not slope * direction > 0.0:
+            return t, False
+        if slope == 0.0:
+            return t, False
+        dt = -(root - 1.0) / slope
+        t += dt
+        if abs(dt) <= length_tolerance:
+            return t, True
+    return t, False
+
+
+@njit(cache=True)
+def contact_from_midway(p_i, o_i, R_i, p_j, o_j, R_j, X0, grad_i, length_tolerance, normal, point, grad):
+    """Normal, overlap gamma - tau and midpoint contact point from the midway point X0.
+
+    grad_i is (parallel to) grad F_i at X0. Returns (overlap, ok).
+    """
+    norm = math.sqrt(grad_i[0] ** 2 + grad_i[1] ** 2 + grad_i[2] ** 2)
+    if not norm > 0.0:
+        return 0.0, False
+    for a in range(3):
+        normal[a] = grad_i[a] / norm
+    gamma, ok_i = surface_distance(p_i, o_i, R_i, X0, normal, 1.0, length_tolerance, grad)
+    tau, ok_j = surface_distance(p_j, o_j, R_j, X0, normal, -1.0, length_tolerance, grad)
+    half = 0.5 * (gamma + tau)
+    for a in range(3):
+        point[a] = X0[a] + half * normal[a]
+    return gamma - tau, ok_i and ok_j
+
+
+@njit(cache=True)
+def sphere_contact(c_i, r_i, c_j, r_j, normal, point):
+    """Analytic sphere-sphere contact: overlap r_i + r_j - d, normal (c_j - c_i)/d,
+    point midway between the surface points c_i + r_i n and c_j - r_j n.
+
+    Coincident centres take the normal +x.
+    """
+    d0 = c_j[0] - c_i[0]
+    d1 = c_j[1] - c_i[1]
+    d2 = c_j[2] - c_i[2]
+    d = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if d > 0.0:
+        normal[0] = d0 / d
+        normal[1] = d1 / d
+        normal[2] = d2 / d
+    else:
+        normal[0] = 1.0
+        normal[1] = 0.0
+        normal[2] = 0.0
+    half = 0.5 * (r_i - r_j + d)
+    for a in range(3):
+        point[a] = c_i[a] + half * normal[a]
+    return r_i + r_j - d
+
+
+@njit(cache=True)
+def is_sphere(params):
+    """n1 = n2 = 2 and all six semi-axes equal."""
+    if params[6] != 2.0 or params[7] != 2.0:
+        return False
+    for a in range(1, 6):
+        if params[a] != params[0]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
+    """Contact of one element pair in world coordinates, with the full fallback chain.
+
+    p: parameters (float64[8]), o/R: world origin and rotation, r: equal-volume radius.
+    X, lam: warm-start midway point (world) and multiplier, used when warm is True; X
+    receives the new midway point. normal and point (float64[3]) receive the results.
+    Returns (overlap, status, iterations, lambda); overlap < 0 estimates the separation.
+    """
+    if is_sphere(p_i) and is_sphere(p_j):
+        overlap = sphere_contact(o_i, p_i[0], o_j, p_j[0], normal, point)
+        lam = sphere_midway_point(o_i, p_i[0], o_j, p_j[0], X)
+        return overlap, STATUS_CONVERGED, 0, lam
+    scale = min(r_i, r_j)
+    length_tolerance = tolerance * scale
+    grad_i = work[2]
+    surface_grad = work[0]
+    iterations = 0
+    status = STATUS_CONVERGED
+    ok = False
+    if warm:
+        exponent = pair_exponent(p_i, p_j, distance_min_blockiness)
+        ok, its, lam, G_i, G_j = midway_point_newton(p_i, o_i, R_i, p_j, o_j, R_j, exponent, scale, X, lam, tolerance, max_iterations, work, system)
+        iterations += its
+        if ok:
+            overlap, ok = contact_from_midway(p_i, o_i, R_i, p_j, o_j, R_j, X, grad_i, length_tolerance, normal, point, surface_grad)
+            if ok:
+                return overlap, STATUS_CONVERGED, iterations, abs(lam)
+        status = STATUS_RETRY_CONVERGED
+    ok, its, lam, G_i, G_j = cold_start_newton(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
+    iterations += its
+    if ok:
+        overlap, ok = contact_from_midway(p_i, o_i, R_i, p_j, o_j, R_j, X, grad_i, length_tolerance, normal, point, surface_grad)
+        if ok:
+            return overlap, status, iterations, abs(lam)
+    if G_i < 0.0 and G_j < 0.0 and lam == lam:
+        overlap, ok = contact_from_midway(p_i, o_i, R_i, p_j, o_j, R_j, X, grad_i, length_tolerance, normal, point, surface_grad)
+        if ok and overlap > 0.0:
+            return overlap, STATUS_LAST_ITERATE, iterations, abs(lam)
+    overlap = sphere_contact(o_i, r_i, o_j, r_j, normal, point)
+    lam = sphere_midway_point(o_i, r_i, o_j, r_j, X)
+    return overlap, STATUS_SPHERE_FALLBACK, iterations, lam
+
+
+# ---------------------------------------------------------------------- the sweep
+
+
+@njit(cache=True)
+def narrow_phase_sweep(
+    pair_body_i,
+    pair_body_j,
+    pair_elem_i,
+    pair_elem_j,
+    position,
+    quaternion,
+    elem_params,
+    elem_offset,
+    elem_quat,
+    elem_equal_radius,
+    warm_point,
+    warm_lambda,
+    warm_valid,
+    overlap,
+    normal,
+    point,
+    status,
+    iterations,
+    tolerance,
+    max_iterations,
+    morph_steps,
+    distance_min_blockiness,
+):
+    """Midway-point contact of every candidate element pair (P pairs).
+
+    Inputs: pair_body_i/j (P,) int64 rows of position (N, 3) (centre of mass) and
+    quaternion (N, 4); pair_elem_i/j (P,) int64 rows of the ShapeTable arrays
+    elem_params (E, 8), elem_offset (E, 3), elem_quat (E, 4), elem_equal_radius (E,).
+    Warm start, read and written in place: warm_point (P, 3) midway point in body i's
+    frame relative to its centre of mass, warm_lambda (P,), warm_valid (P,) int64 (1:
+    use it; set to 1 on return). Outputs: overlap (P,) (> 0 touching, < 0 separation
+    estimate), normal (P, 3) unit from i towards j, point (P, 3) world contact point,
+    status (P,) int64 (STATUS_*), iterations (P,) int64 (Newton iterations, all stages).
+    """
+    work = np.zeros((WORK_ROWS, 3))
+    system = np.zeros((4, 5))
+    morph = np.zeros((2, 8))
+    body_rot = np.zeros((3, 3))
+    quat_buf = np.zeros(4)
+    o_i = np.zeros(3)
+    o_j = np.zeros(3)
+    R_i = np.zeros((3, 3))
+    R_j = np.zeros((3, 3))
+    R_bi = np.zeros((3, 3))
+    X = np.zeros(3)
+    for k in range(pair_body_i.shape[0]):
+        bi = pair_body_i[k]
+        bj = pair_body_j[k]
+        ei = pair_elem_i[k]
+        ej = pair_elem_j[k]
+        element_pose(position[bj], quaternion[bj], elem_offset[ej], elem_quat[ej], body_rot, quat_buf, o_j, R_j)
+        element_pose(position[bi], quaternion[bi], elem_offset[ei], elem_quat[ei], R_bi, quat_buf, o_i, R_i)
+        warm = warm_valid[k] != 0
+        if warm:
+            w = warm_point[k]
+            for a in range(3):
+                X[a] = position[bi, a] + R_bi[a, 0] * w[0] + R_bi[a, 1] * w[1] + R_bi[a, 2] * w[2]
+        d, st, its, lam = solve_element_pair(
+            elem_params[ei], o_i, R_i, elem_equal_radius[ei],
+            elem_params[ej], o_j, R_j, elem_equal_radius[ej],
+            X, warm_lambda[k], warm, tolerance, max_iterations, morph_steps, distance_min_blockiness,
+            normal[k], point[k], work, system, morph,
+        )
+        overlap[k] = d
+        status[k] = st
+        iterations[k] = its
+        # store the new midway point in body i's frame: R_bi^T (X - position_i)
+        x, y, z = to_own_frame(position[bi], R_bi, X)
+        warm_point[k, 0] = x
+        warm_point[k, 1] = y
+        warm_point[k, 2] = z
+        warm_lambda[k] = lam
+        warm_valid[k] = 1

@@ -1,0 +1,244 @@
+"""Midway-point narrow phase (seed Eqs. 12-13) against exact cases and an independent solve."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pardem.contact import narrow
+from pardem.contact.api import ElementPairBatch
+import narrow_reference as ref
+
+IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+def sq(a, b, c, n1, n2):
+    return np.array([a, a, b, b, c, c, n1, n2], dtype=float)
+
+
+def solve(pi, oi, qi, pj, oj, qj, **options):
+    batch = ElementPairBatch(np.atleast_2d(pi), np.atleast_2d(oi), np.atleast_2d(qi),
+                             np.atleast_2d(pj), np.atleast_2d(oj), np.atleast_2d(qj), **options)
+    return batch, batch.solve()
+
+
+def axis_quat(axis, angle):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+
+
+def test_spheres_exact():
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        ri, rj = rng.uniform(0.1, 2.0, 2)
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        d = (ri + rj) * rng.uniform(0.7, 1.3)
+        oi = rng.normal(size=3)
+        _, out = solve(sq(ri, ri, ri, 2, 2), oi, IDENTITY, sq(rj, rj, rj, 2, 2), oi + d * direction, IDENTITY)
+        assert out["overlap"][0] == pytest.approx(ri + rj - d, abs=1e-14 * (ri + rj))
+        np.testing.assert_allclose(out["normal"][0], direction, atol=1e-14)
+        expected_point = oi + direction * 0.5 * (ri + d - rj)
+        np.testing.assert_allclose(out["point"][0], expected_point, atol=1e-13)
+        assert out["status"][0] == narrow.STATUS_CONVERGED
+
+
+@pytest.mark.parametrize("n", [2.0, 3.0, 4.0, 6.5, 10.0])
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_aligned_identical_superquadrics_face_to_face(n, axis):
+    params = sq(1.0, 0.8, 0.6, n, n)
+    a = params[2 * axis]
+    for d in (2 * a - 1e-7, 2 * a - 0.01, 2 * a - 0.3 * a):
+        oj = np.zeros(3)
+        oj[axis] = d
+        _, out = solve(params, np.zeros(3), IDENTITY, params, oj, IDENTITY)
+        assert out["status"][0] == narrow.STATUS_CONVERGED
+        assert out["overlap"][0] == pytest.approx(2 * a - d, rel=1e-9, abs=1e-15)
+        np.testing.assert_allclose(out["normal"][0], np.eye(3)[axis], atol=1e-12)
+
+
+@pytest.mark.parametrize("n1,n2", [(2, 2), (4, 4), (8, 3), (3.3, 7.7), (10, 10)])
+def test_sphere_against_superquadric_principal_axis(n1, n2):
+    r = 0.3
+    params = sq(1.0, 0.7, 0.5, n1, n2)
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            a = params[2 * axis]
+            d = r + a - 0.02
+            oj = np.zeros(3)
+            oj[axis] = sign * d
+            _, out = solve(params, np.zeros(3), IDENTITY, sq(r, r, r, 2, 2), oj, IDENTITY)
+            assert out["status"][0] == narrow.STATUS_CONVERGED
+            assert out["overlap"][0] == pytest.approx(r + a - d, rel=1e-9)
+            np.testing.assert_allclose(out["normal"][0], sign * np.eye(3)[axis], atol=1e-10)
+
+
+def random_pair(rng, n_range=(2.0, 10.0), identical=False, gap_fraction=(-0.3, -1e-6)):
+    """Two random elements; j placed along a random direction at a distance from the
+    reference touching distance (bisection on the reference is too slow here: scale the
+    sum of bounding radii until the reference reports the wanted sign)."""
+    def params():
+        n1, n2 = rng.uniform(*n_range, 2)
+        axes = rng.uniform(0.5, 1.5, 3)
+        return sq(*axes, n1, n2)
+
+    pi = params()
+    pj = pi.copy() if identical else params()
+    return pi, pj, ref.random_quaternion(rng), ref.random_quaternion(rng)
+
+
+def reference_case(rng, pi, pj, qi, qj, depth):
+    """Place j along a random direction so the reference overlap is about `depth` * size."""
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    size = min(ref.Element(pi, np.zeros(3), qi).equal_radius, ref.Element(pj, np.zeros(3), qj).equal_radius)
+    d = 0.5 * (np.max(pi[:6]) + np.max(pj[:6]) + np.min(pi[:6]) + np.min(pj[:6]))
+    # two secant steps on the reference overlap as a function of the distance
+    for _ in range(3):
+        overlap = ref.contact(ref.Element(pi, np.zeros(3), qi), ref.Element(pj, d * direction, qj))[0]
+        d += overlap - depth * size
+    e_i, e_j = ref.Element(pi, np.zeros(3), qi), ref.Element(pj, d * direction, qj)
+    return d * direction, ref.contact(e_i, e_j)
+
+
+@pytest.mark.parametrize("kind", ["ellipsoid", "identical_superquadric", "superquadric", "poly"])
+def test_random_orientations_against_independent_reference(kind):
+    rng = np.random.default_rng({"ellipsoid": 11, "identical_superquadric": 12, "superquadric": 13, "poly": 14}[kind])
+    for case in range(6):
+        if kind == "ellipsoid":
+            pi, pj, qi, qj = random_pair(rng, n_range=(2.0, 2.0), identical=case % 2 == 0)
+        elif kind == "identical_superquadric":
+            pi, pj, qi, qj = random_pair(rng, n_range=(2.5, 8.0), identical=True)
+        elif kind == "superquadric":
+            pi, pj, qi, qj = random_pair(rng, n_range=(2.0, 6.0))
+        else:
+            pi, pj, qi, qj = random_pair(rng, n_range=(2.0, 5.0))
+            pi[[1, 3, 5]] *= rng.uniform(0.6, 1.4, 3)
+            pj[[1, 3, 5]] *= rng.uniform(0.6, 1.4, 3)
+        depth = [0.1, 1e-3, 0.05, -0.05, 1e-6, 0.2][case]
+        oj, (ov_ref, n_ref, point_ref, X_ref) = reference_case(rng, pi, pj, qi, qj, depth)
+        _, out = solve(pi, np.zeros(3), qi, pj, oj, qj)
+        assert out["status"][0] == narrow.STATUS_CONVERGED
+        assert out["overlap"][0] == pytest.approx(ov_ref, rel=1e-6, abs=1e-12)
+        np.testing.assert_allclose(out["normal"][0], n_ref, atol=1e-7)
+        np.testing.assert_allclose(out["point"][0], point_ref, atol=1e-7)
+
+
+def test_symmetry_i_j_mirrors_j_i():
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        pi, pj, qi, qj = random_pair(rng, n_range=(2.0, 9.0))
+        oj = rng.normal(size=3)
+        oj *= (0.8 * (np.max(pi[:6]) + np.min(pj[:6]))) / np.linalg.norm(oj)
+        _, ij = solve(pi, np.zeros(3), qi, pj, oj, qj)
+        ov, nrm, pt = ij["overlap"][0], ij["normal"][0].copy(), ij["point"][0].copy()
+        _, ji = solve(pj, oj, qj, pi, np.zeros(3), qi)
+        assert ji["overlap"][0] == pytest.approx(ov, rel=1e-8, abs=1e-12)
+        np.testing.assert_allclose(ji["normal"][0], -nrm, atol=1e-8)
+        np.testing.assert_allclose(ji["point"][0], pt, atol=1e-8)
+
+
+def test_invariance_under_rigid_motion_and_length_unit():
+    rng = np.random.default_rng(6)
+    for _ in range(10):
+        pi, pj, qi, qj = random_pair(rng, n_range=(2.0, 9.0))
+        oj = rng.normal(size=3)
+        oj *= 0.8 * (np.max(pi[:6]) + np.min(pj[:6])) / np.linalg.norm(oj)
+        _, base = solve(pi, np.zeros(3), qi, pj, oj, qj)
+        ov, nrm, pt = base["overlap"][0], base["normal"][0].copy(), base["point"][0].copy()
+        # common rigid motion: rotate everything by g, translate by t
+        g = ref.random_quaternion(rng)
+        G = ref.rotation(g)
+        t = rng.uniform(-5, 5, 3)
+        from pardem.contact.narrow import quat_multiply
+        gi, gj = np.zeros(4), np.zeros(4)
+        quat_multiply(g, qi, gi)
+        quat_multiply(g, qj, gj)
+        _, moved = solve(pi, t, gi, pj, t + G @ oj, gj)
+        assert moved["overlap"][0] == pytest.approx(ov, rel=1e-8, abs=1e-12)
+        np.testing.assert_allclose(moved["normal"][0], G @ nrm, atol=1e-8)
+        np.testing.assert_allclose(moved["point"][0], t + G @ pt, atol=1e-8)
+        # change of unit: metres -> millimetres
+        k = 1e-3
+        scaled_i, scaled_j = pi.copy(), pj.copy()
+        scaled_i[:6] *= k
+        scaled_j[:6] *= k
+        _, small = solve(scaled_i, np.zeros(3), qi, scaled_j, k * oj, qj)
+        assert small["overlap"][0] == pytest.approx(k * ov, rel=1e-8, abs=1e-15)
+        np.testing.assert_allclose(small["normal"][0], nrm, atol=1e-8)
+
+
+def test_warm_start_converges_in_fewer_iterations_than_cold():
+    rng = np.random.default_rng(7)
+    P = 200
+    pi = np.array([sq(*rng.uniform(0.5, 1.5, 3), *rng.uniform(2, 10, 2)) for _ in range(P)])
+    pj = np.array([sq(*rng.uniform(0.5, 1.5, 3), *rng.uniform(2, 10, 2)) for _ in range(P)])
+    qi = np.array([ref.random_quaternion(rng) for _ in range(P)])
+    qj = np.array([ref.random_quaternion(rng) for _ in range(P)])
+    direction = rng.normal(size=(P, 3))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    oj = direction * 0.8 * (np.min(pi[:, :6], axis=1) + np.min(pj[:, :6], axis=1))[:, None]
+    batch = ElementPairBatch(pi, np.zeros((P, 3)), qi, pj, oj, qj)
+    cold = batch.solve()["iterations"].copy()
+    # small motion, as in one time step
+    batch.move(origin_j=oj + 1e-4 * rng.normal(size=(P, 3)), quat_j=qj + 1e-4 * rng.normal(size=(P, 4)))
+    out = batch.solve()
+    warm = out["iterations"]
+    assert np.all(out["status"] == narrow.STATUS_CONVERGED)
+    assert np.median(warm) <= 3
+    assert np.median(warm) < np.median(cold)
+    assert np.mean(warm) < 0.5 * np.mean(cold)
+
+
+def test_fallbacks_are_taken_and_reported():
+    pi = sq(1.0, 0.7, 0.5, 6.0, 3.0)
+    pj = sq(0.8, 0.6, 0.9, 4.5, 8.0)
+    qi = axis_quat([1, 2, 3], 0.7)
+    qj = axis_quat([-1, 0, 2], 1.1)
+    oj = np.array([1.2, 0.4, 0.3])
+    batch, out = solve(pi, np.zeros(3), qi, pj, oj, qj)
+    assert out["status"][0] == narrow.STATUS_CONVERGED
+    good = out["overlap"][0]
+    assert good > 0
+    # a broken warm start (NaN) fails at once; the cold retry converges and says so
+    batch.arrays["warm_point"][:] = np.nan
+    out = batch.solve()
+    assert out["status"][0] == narrow.STATUS_RETRY_CONVERGED
+    assert out["overlap"][0] == pytest.approx(good, rel=1e-9)
+    # an iteration cap of one cannot converge: the last iterate (inside both) is used
+    batch.forget()
+    batch.max_iterations = 1
+    batch.morph_steps = 0
+    out = batch.solve()
+    assert out["status"][0] in (narrow.STATUS_LAST_ITERATE, narrow.STATUS_SPHERE_FALLBACK)
+    assert out["overlap"][0] > 0
+    # zero iterations from a start outside both: the equal-volume-sphere contact
+    batch.forget()
+    batch.max_iterations = 0
+    batch.move(origin_j=np.array([[1.75, 0.0, 0.0]]))
+    out = batch.solve()
+    assert out["status"][0] == narrow.STATUS_SPHERE_FALLBACK
+    r = batch.arrays["elem_equal_radius"]
+    assert out["overlap"][0] == pytest.approx(r[0] + r[1] - 1.75, rel=1e-12)
+
+
+def test_separation_estimate_when_apart():
+    rng = np.random.default_rng(8)
+    for _ in range(4):
+        pi, pj, qi, qj = random_pair(rng, n_range=(2.0, 6.0))
+        oj, (ov_ref, *_rest) = reference_case(rng, pi, pj, qi, qj, -0.1)
+        _, out = solve(pi, np.zeros(3), qi, pj, oj, qj)
+        assert ov_ref < 0
+        assert out["overlap"][0] == pytest.approx(ov_ref, rel=1e-6)
+
+
+def test_linear_solve_and_regularisation_path():
+    rng = np.random.default_rng(9)
+    M = rng.normal(size=(4, 4))
+    b = rng.normal(size=4)
+    system = np.concatenate([M, b[:, None]], axis=1)
+    ratio = narrow.solve_augmented_4x4(system)
+    assert ratio > 0
+    np.testing.assert_allclose(system[:, 4], np.linalg.solve(M, b), rtol=1e-10)
+    singular = np.zeros((4, 5))
+    singular[:, :4] = np.outer(rng.normal(size=4), rng.normal(size=4))
+    assert narrow.solve_augmented_4x4(singular) < narrow.SINGULAR_PIVOT
