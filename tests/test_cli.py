@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from pardem.cli import main
-from pardem.cli import run as run_module
+from pardem import simulation
 from pardem.cli.console import Console
 
 REPO = Path(__file__).resolve().parents[1]
@@ -123,22 +123,16 @@ def test_check_imports_neither_h5py_nor_mpi4py(tmp_path):
 
 def test_run_hands_the_scene_to_the_simulator(tmp_path, monkeypatch):
     calls = []
-    monkeypatch.setattr(run_module, "_simulator", lambda: lambda scene, out, restart: calls.append((scene, out, restart)))
+    monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console: calls.append((scene, out, restart)))
     restart = _write(tmp_path, "", "bed.restart.h5")
     assert main(["run", _write(tmp_path, SPHERE), "--out", str(tmp_path / "o.h5"), "--restart", restart]) == 0
     (scene, out, given_restart), = calls
     assert scene.shape_names == ("ball",) and out == str(tmp_path / "o.h5") and given_restart == restart
 
 
-def test_run_without_a_simulator_exits_1(tmp_path, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "pardem.simulation", None)  # importing it now fails
-    assert main(["run", _write(tmp_path, SPHERE)]) == 1
-    assert capsys.readouterr().err == "pardem run: the simulator is not implemented yet\n"
-
-
 def test_no_arguments_runs_the_default_scene(capsys, monkeypatch):
     calls = []
-    monkeypatch.setattr(run_module, "_simulator", lambda: lambda scene, out, restart: calls.append((scene, out)))
+    monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console: calls.append((scene, out)))
     assert main([]) == 0
     (scene, out), = calls
     assert scene.particle_count == 300 and out == "default.h5"
@@ -153,13 +147,13 @@ def test_run_rejects_missing_restart_and_output_folder(tmp_path, capsys):
 
 
 def test_run_warns_when_dt_exceeds_the_safe_step(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(run_module, "_simulator", lambda: lambda scene, out, restart: None)
+    monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console: None)
     scene = _write(tmp_path, SPHERE.replace("t_end = 0.1", "t_end = 0.1\ndt = 1e-3"))
     assert main(["run", scene]) == 0
     assert f"{scene}: simulation.dt: warning: 0.001 s exceeds the safe step" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("command", ["info", "analyze", "render"])
+@pytest.mark.parametrize("command", ["analyze", "render"])
 def test_pending_commands_exit_1(command, capsys):
     argv = [command, "x.h5"] + (["-o", "x.png"] if command == "render" else [])
     assert main(argv) == 1
@@ -179,10 +173,10 @@ def test_usage_error_is_one_line_exit_2(capsys):
 
 
 def test_keyboard_interrupt_exits_130(tmp_path, capsys, monkeypatch):
-    def interrupted(scene, out, restart):
+    def interrupted(scene, out, restart, console):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run_module, "_simulator", lambda: interrupted)
+    monkeypatch.setattr(simulation, "run", interrupted)
     assert main(["run", _write(tmp_path, SPHERE)]) == 130
 
 

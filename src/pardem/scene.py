@@ -11,13 +11,13 @@ Conventions beyond interface.md, fixed here:
   for walls only.
 - A default interaction (Table 1: mu_s = 0.3, mu_r = 0, C_n = C_t = 0.3) applies to every
   pair of materials not listed in ``[[interactions]]``; a listed pair takes Table 1
-  values for the keys it leaves out.  ``restitution = e`` is converted to C_n by the
-  unclipped Hertz relation of physics.md.
+  values for the keys it leaves out.  ``restitution = e`` is converted to the C_n that
+  gives e under the force law pardem runs (normal force clipped at zero; forces.normal).
 - An insertion region holds the whole inserted bodies: body centres are drawn from the
   region shrunk by the shape's bounding radius (``Insertion.centre_region``).  A region
   is accepted when it is at least one bounding diameter wide on every axis and the
-  bounding spheres of its bodies fill at most ``INSERT_MAX_FILL`` of its volume
-  (random sequential insertion of spheres jams near 0.38).
+  bodies fill at most ``INSERT_MAX_FILL`` of its volume (random sequential insertion of
+  spheres jams near 0.38; pardem.insertion tests the true shapes, not bounding spheres).
 - ``[container]`` is shorthand for axis-aligned walls on the faces of ``box``;
   ``open_top`` leaves out the +z face.  Particle centres and insertion regions must lie
   inside the container (above it is allowed when the top is open) and on the inner
@@ -230,12 +230,14 @@ class Scene:
 
 
 def normal_damping_from_restitution(restitution: float) -> float:
-    """C_n giving restitution e in an unclipped head-on Hertz impact (physics.md)."""
+    """C_n that makes a head-on impact rebound with `restitution` under the force law
+    pardem uses: the total normal force clipped at zero (forces.normal, CLIP_NORMAL_FORCE).
+    With clipping there is no closed form; the relation is solved numerically."""
+    from pardem.forces.normal import CLIP_NORMAL_FORCE, damping_from_restitution
+
     if restitution >= 1.0:
         return 0.0
-    log_e = math.log(restitution)
-    beta = log_e / math.sqrt(log_e * log_e + math.pi * math.pi)
-    return math.sqrt(5.0 / 6.0) * abs(beta)
+    return damping_from_restitution(restitution, clipped=CLIP_NORMAL_FORCE)
 
 
 # ----------------------------------------------------------------------------- entry points
@@ -776,12 +778,12 @@ class _SceneReader:
                     f"{_fmt(2.0 * radius)} m of shape '{spec.name}'"
                 )
         region_volume = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2])
-        spheres_volume = count * 4.0 / 3.0 * math.pi * radius**3
-        if spheres_volume > INSERT_MAX_FILL * region_volume:
+        bodies_volume = count * spec.shape.volume
+        if bodies_volume > INSERT_MAX_FILL * region_volume:
             raise self.error(
-                path, f"too small for {count} bodies of shape '{spec.name}': their bounding spheres fill "
-                f"{spheres_volume / region_volume:.3g} of its volume, more than {INSERT_MAX_FILL}; "
-                f"enlarge the region to at least {_fmt(spheres_volume / INSERT_MAX_FILL)} m^3 or lower the count"
+                path, f"too small for {count} bodies of shape '{spec.name}': they would fill "
+                f"{bodies_volume / region_volume:.3g} of its volume, more than {INSERT_MAX_FILL}; "
+                f"enlarge the region to at least {_fmt(bodies_volume / INSERT_MAX_FILL)} m^3 or lower the count"
             )
 
     def check_inside(

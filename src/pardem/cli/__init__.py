@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 from typing import NoReturn, Sequence
 
 from pardem import __version__
@@ -98,11 +99,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return _dispatch(args, console)
     except InputError as exc:
-        console.error(str(exc))
-        return InputError.exit_code
+        return _fail(console, str(exc), InputError.exit_code)
     except RunError as exc:
-        console.error(exc.message)
-        return RunError.exit_code
+        return _fail(console, exc.message, RunError.exit_code)
     except KeyboardInterrupt:
-        console.error("pardem: interrupted")
-        return 130
+        return _fail(console, "pardem: interrupted", 130)
+    except Exception:  # a bug: keep the traceback, but never leave other ranks waiting
+        from pardem.parallel.abort import abort_all_ranks
+
+        abort_all_ranks(traceback.format_exc(), 1)
+        raise
+
+
+def _fail(console: Console, message: str, exit_code: int) -> int:
+    """Report a failure; under MPI end every rank, since the others may be waiting."""
+    from pardem.parallel.abort import abort_all_ranks, world_size
+
+    if world_size() > 1:
+        abort_all_ranks(message, exit_code)
+    console.error(message)
+    return exit_code

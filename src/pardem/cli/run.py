@@ -2,13 +2,11 @@
 from __future__ import annotations
 
 import argparse
-import importlib
 from importlib import resources
 from pathlib import Path
-from typing import Callable
 
 from pardem.cli.console import Console
-from pardem.errors import InputError, RunError
+from pardem.errors import InputError
 from pardem.scene import Scene, load_scene
 
 DEFAULT_SCENE = "default.toml"
@@ -40,19 +38,7 @@ def run_scene(scene: Scene, out: str | None, restart: str | None, console: Conso
     if choice.warning:
         console.warn(choice.warning)
     console.detail(f"time step {choice.dt:.4g} s ({choice.reason})")
-    simulate = _simulator()
-    if simulate is None:
-        raise RunError("pardem run: the simulator is not implemented yet")
-    simulate(scene, out, restart)
+    from pardem.simulation import run
+
+    run(scene, out, restart, console)
     return 0
-
-
-def _simulator() -> Callable[[Scene, str, str | None], None] | None:
-    """pardem.simulation.run(scene, out, restart), or None while that module is absent."""
-    try:
-        simulation = importlib.import_module("pardem.simulation")
-    except ModuleNotFoundError as exc:
-        if exc.name != "pardem.simulation":
-            raise
-        return None
-    return simulation.run

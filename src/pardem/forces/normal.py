@@ -22,6 +22,10 @@ SQRT_5_6 = np.sqrt(5.0 / 6.0)
 HERTZ_CONTACT_TIME_FACTOR = 2.9433  # t_c = 2.9433 delta_max / v for Hertz (physics.md)
 
 
+# The policy pardem runs with: no attraction, so e > exp(-pi beta / sqrt(1 - beta^2)).
+CLIP_NORMAL_FORCE = True
+
+
 @njit(cache=True)
 def hertz_elastic_force(delta, e_star, r_star):
     """F_n^e = 4/3 E* sqrt(R*) delta^(3/2) (seed Eq. 14)."""

@@ -1,0 +1,1 @@
+"""Analysis of beds: packing fraction, coordination, energy."""

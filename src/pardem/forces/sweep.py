@@ -1,0 +1,329 @@
+"""Loop kernels of one force evaluation: every candidate element pair and element-wall
+contact of a step, from the OBB pre-check through the midway-point solve (seed Eqs.
+12-13) to the contact laws (Eqs. 14-18), accumulated into per-body forces and torques.
+
+One fused pass per step keeps each pair's data in cache and avoids compacting index
+arrays between phases. Pairs arrive sorted by their history key (id_i, e_i, id_j, e_j),
+so every body receives its contributions in order of partner id: the sums are the
+same, bit for bit, whatever rows or ranks the bodies live on.
+
+Bodies are posed by their PRINCIPAL quaternion (dynamics.integrator); the element table
+passed here is expressed in the principal frame (simulation.principal_element_table).
+
+Specialisation: the sweep bodies are inlined with literal flags into four entry points
+each (normal only, + friction, + rolling, all), so a scene without a term never
+evaluates it (forces.pair does the same for one contact).
+"""
+import numpy as np
+from numba import njit
+
+from pardem.contact.history import AXIS, LAMBDA, TOUCHING, WARM_VALID
+from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
+                                   element_pose, solve_element_pair, to_own_frame)
+from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
+from pardem.contact.walls import element_wall_contact
+from pardem.forces.normal import hertz_elastic_force
+from pardem.forces.pair import _pair_force
+from pardem.shapes.quaternion import quat_to_matrix
+
+# Per-sweep statistics, returned as float64[N_STATS].
+STAT_CONTACTS = 0          # touching element pairs (or element-wall contacts)
+STAT_FAILURES = 1          # solves that needed a fallback (not converged at tolerance)
+STAT_ITERATIONS = 2        # Newton iterations summed over all solves
+STAT_SOLVES = 3            # narrow-phase solves (pairs that passed the OBB test)
+STAT_MAX_OVERLAP_RATIO = 4  # largest overlap / smaller equal-volume radius
+STAT_WORST_I = 5           # row of body i of that pair (-1 none)
+STAT_WORST_J = 6           # row of body j (or wall index for walls)
+STAT_ELASTIC_ENERGY = 7    # sum of the Hertz potentials 8/15 E* sqrt(R*) delta^(5/2)
+STAT_FAILED_I = 8          # rows of the first pair whose solve failed (-1 none)
+STAT_FAILED_J = 9
+N_STATS = 10
+
+
+def new_stats() -> np.ndarray:
+    stats = np.zeros(N_STATS)
+    stats[STAT_WORST_I] = stats[STAT_WORST_J] = -1.0
+    stats[STAT_FAILED_I] = stats[STAT_FAILED_J] = -1.0
+    return stats
+
+
+@njit(cache=True, inline="always")
+def _clear_tangential(history_floats, k):
+    history_floats[k, 0] = 0.0
+    history_floats[k, 1] = 0.0
+    history_floats[k, 2] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass,
+                body_material, elem_params, elem_offset, elem_quat, elem_equal_radius,
+                elem_box_lo, elem_box_hi, pair_e_star, pair_interaction, history_floats,
+                history_ints, tolerance, max_iterations, morph_steps,
+                distance_min_blockiness, dt, clip_attraction, force, torque, stats,
+                with_tangential, with_rolling):
+    work = np.zeros((WORK_ROWS, 3))
+    system = np.zeros((4, 5))
+    morph = np.zeros((2, 8))
+    quat_buf = np.zeros(4)
+    body_rot_i = np.zeros((3, 3))
+    body_rot_j = np.zeros((3, 3))
+    elem_rot = np.zeros((3, 3))
+    rot_i = np.zeros((3, 3))
+    rot_j = np.zeros((3, 3))
+    origin_i = np.zeros(3)
+    origin_j = np.zeros(3)
+    centre_i = np.zeros(3)
+    centre_j = np.zeros(3)
+    half_i = np.zeros(3)
+    half_j = np.zeros(3)
+    centre_gap = np.zeros(3)
+    midway = np.zeros(3)
+    normal = np.zeros(3)
+    point = np.zeros(3)
+    effective = np.zeros(3)
+    force_i = np.zeros(3)
+    torque_i = np.zeros(3)
+    torque_j = np.zeros(3)
+    for k in range(pairs.shape[0]):
+        bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
+        quat_to_matrix(quaternion[bi], body_rot_i)
+        quat_to_matrix(quaternion[bj], body_rot_j)
+        quat_to_matrix(elem_quat[ei], elem_rot)
+        pose_element_box(body_rot_i, position[bi], elem_rot, elem_offset[ei], elem_box_lo[ei],
+                         elem_box_hi[ei], rot_i, origin_i, centre_i, half_i)
+        quat_to_matrix(elem_quat[ej], elem_rot)
+        pose_element_box(body_rot_j, position[bj], elem_rot, elem_offset[ej], elem_box_lo[ej],
+                         elem_box_hi[ej], rot_j, origin_j, centre_j, half_j)
+        for d in range(3):
+            centre_gap[d] = centre_j[d] - centre_i[d]
+        axis = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap,
+                                   history_ints[k, AXIS])
+        history_ints[k, AXIS] = axis
+        if axis != NO_AXIS:
+            history_ints[k, TOUCHING] = 0
+            _clear_tangential(history_floats, k)
+            continue
+        warm = history_ints[k, WARM_VALID] != 0
+        if warm:
+            for d in range(3):
+                midway[d] = (position[bi, d] + body_rot_i[d, 0] * history_floats[k, 3]
+                             + body_rot_i[d, 1] * history_floats[k, 4]
+                             + body_rot_i[d, 2] * history_floats[k, 5])
+        overlap, status, iterations, lam = solve_element_pair(
+            elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
+            elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
+            midway, history_floats[k, LAMBDA], warm, tolerance, max_iterations, morph_steps,
+            distance_min_blockiness, normal, point, work, system, morph)
+        stats[STAT_SOLVES] += 1.0
+        stats[STAT_ITERATIONS] += iterations
+        if status != STATUS_CONVERGED and status != STATUS_RETRY_CONVERGED:
+            stats[STAT_FAILURES] += 1.0
+            if stats[STAT_FAILED_I] < 0.0:
+                stats[STAT_FAILED_I] = bi
+                stats[STAT_FAILED_J] = bj
+            history_ints[k, WARM_VALID] = 0
+        else:
+            x, y, z = to_own_frame(position[bi], body_rot_i, midway)
+            history_floats[k, 3] = x
+            history_floats[k, 4] = y
+            history_floats[k, 5] = z
+            history_floats[k, LAMBDA] = lam
+            history_ints[k, WARM_VALID] = 1
+        if overlap <= 0.0:
+            history_ints[k, TOUCHING] = 0
+            _clear_tangential(history_floats, k)
+            continue
+        history_ints[k, TOUCHING] = 1
+        r_i = elem_equal_radius[ei]
+        r_j = elem_equal_radius[ej]
+        e_star = pair_e_star[body_material[bi], body_material[bj]]
+        effective[0] = e_star
+        effective[1] = r_i * r_j / (r_i + r_j)
+        effective[2] = body_mass[bi] * body_mass[bj] / (body_mass[bi] + body_mass[bj])
+        _pair_force(overlap, normal, point, position[bi], velocity[bi], angular_velocity[bi],
+                    position[bj], velocity[bj], angular_velocity[bj], effective,
+                    pair_interaction[body_material[bi], body_material[bj]],
+                    history_floats[k], dt, clip_attraction, force_i, torque_i, torque_j,
+                    with_tangential, with_rolling)
+        for d in range(3):
+            force[bi, d] += force_i[d]
+            force[bj, d] -= force_i[d]
+            torque[bi, d] += torque_i[d]
+            torque[bj, d] += torque_j[d]
+        stats[STAT_CONTACTS] += 1.0
+        ratio = overlap / min(r_i, r_j)
+        if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
+            stats[STAT_MAX_OVERLAP_RATIO] = ratio
+            stats[STAT_WORST_I] = bi
+            stats[STAT_WORST_J] = bj
+        stats[STAT_ELASTIC_ENERGY] += 0.4 * hertz_elastic_force(overlap, effective[0],
+                                                                effective[1]) * overlap
+
+
+@njit(cache=True, inline="always")
+def _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
+                body_material, elem_params, elem_offset, elem_quat, elem_equal_radius,
+                wall_point, wall_normal, wall_e_star, wall_interaction, history_floats,
+                history_ints, dt, clip_attraction, force, torque, stats, with_tangential,
+                with_rolling):
+    body_rot = np.zeros((3, 3))
+    quat_buf = np.zeros(4)
+    origin = np.zeros(3)
+    rot = np.zeros((3, 3))
+    own_buf = np.zeros(3)
+    normal = np.zeros(3)
+    point = np.zeros(3)
+    effective = np.zeros(3)
+    still = np.zeros(3)
+    force_i = np.zeros(3)
+    torque_i = np.zeros(3)
+    torque_wall = np.zeros(3)
+    for k in range(candidates.shape[0]):
+        b, e, w = candidates[k, 0], candidates[k, 1], candidates[k, 2]
+        element_pose(position[b], quaternion[b], elem_offset[e], elem_quat[e], body_rot,
+                     quat_buf, origin, rot)
+        overlap = element_wall_contact(elem_params[e], origin, rot, wall_point[w],
+                                       wall_normal[w], own_buf, normal, point)
+        if overlap <= 0.0:
+            history_ints[k, TOUCHING] = 0
+            _clear_tangential(history_floats, k)
+            continue
+        history_ints[k, TOUCHING] = 1
+        # A rigid, immovable flat wall: R* = R_i, m* = m_i (physics.md).
+        effective[0] = wall_e_star[w, body_material[b]]
+        effective[1] = elem_equal_radius[e]
+        effective[2] = body_mass[b]
+        _pair_force(overlap, normal, point, position[b], velocity[b], angular_velocity[b],
+                    point, still, still, effective, wall_interaction[w, body_material[b]],
+                    history_floats[k], dt, clip_attraction, force_i, torque_i, torque_wall,
+                    with_tangential, with_rolling)
+        for d in range(3):
+            force[b, d] += force_i[d]
+            torque[b, d] += torque_i[d]
+        stats[STAT_CONTACTS] += 1.0
+        ratio = overlap / elem_equal_radius[e]
+        if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
+            stats[STAT_MAX_OVERLAP_RATIO] = ratio
+            stats[STAT_WORST_I] = b
+            stats[STAT_WORST_J] = -2.0 - w  # -2 - wall index: tells walls from bodies
+        stats[STAT_ELASTIC_ENERGY] += 0.4 * hertz_elastic_force(overlap, effective[0],
+                                                                effective[1]) * overlap
+
+
+@njit(cache=True)
+def pair_sweep_normal(
+        pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
+        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
+        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
+        torque, stats):
+    """Element pairs, normal force only (Eqs. 14-15)."""
+    _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
+        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
+        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
+        torque, stats, False, False)
+
+
+@njit(cache=True)
+def pair_sweep_friction(
+        pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
+        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
+        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
+        torque, stats):
+    """Element pairs, normal and tangential forces (Eqs. 14-17)."""
+    _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
+        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
+        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
+        torque, stats, True, False)
+
+
+@njit(cache=True)
+def pair_sweep_rolling(
+        pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
+        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
+        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
+        torque, stats):
+    """Element pairs, normal force and rolling resistance (Eqs. 14, 15, 18)."""
+    _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
+        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
+        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
+        torque, stats, False, True)
+
+
+@njit(cache=True)
+def pair_sweep_full(
+        pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
+        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
+        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
+        torque, stats):
+    """Element pairs, all terms (Eqs. 14-18)."""
+    _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
+        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
+        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
+        torque, stats, True, True)
+
+
+@njit(cache=True)
+def wall_sweep_normal(
+        candidates, position, quaternion, velocity, angular_velocity, body_mass,
+        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
+        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
+        clip_attraction, force, torque, stats):
+    """Element-wall contacts, normal force only (Eqs. 14-15)."""
+    _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
+        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
+        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
+        clip_attraction, force, torque, stats, False, False)
+
+
+@njit(cache=True)
+def wall_sweep_friction(
+        candidates, position, quaternion, velocity, angular_velocity, body_mass,
+        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
+        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
+        clip_attraction, force, torque, stats):
+    """Element-wall contacts, normal and tangential forces (Eqs. 14-17)."""
+    _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
+        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
+        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
+        clip_attraction, force, torque, stats, True, False)
+
+
+@njit(cache=True)
+def wall_sweep_rolling(
+        candidates, position, quaternion, velocity, angular_velocity, body_mass,
+        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
+        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
+        clip_attraction, force, torque, stats):
+    """Element-wall contacts, normal force and rolling resistance (Eqs. 14, 15, 18)."""
+    _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
+        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
+        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
+        clip_attraction, force, torque, stats, False, True)
+
+
+@njit(cache=True)
+def wall_sweep_full(
+        candidates, position, quaternion, velocity, angular_velocity, body_mass,
+        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
+        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
+        clip_attraction, force, torque, stats):
+    """Element-wall contacts, all terms (Eqs. 14-18)."""
+    _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
+        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
+        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
+        clip_attraction, force, torque, stats, True, True)
+
+
+def select_sweeps(tangential: bool, rolling: bool):
+    """The (pair sweep, wall sweep) specialised for a scene's terms."""
+    name = {(False, False): "normal", (True, False): "friction",
+            (False, True): "rolling", (True, True): "full"}[(tangential, rolling)]
+    return globals()[f"pair_sweep_{name}"], globals()[f"wall_sweep_{name}"]

@@ -1,0 +1,458 @@
+"""The step loop that strings the parts together (design.md "One step").
+
+    kick(dt/2); drift + rotate(dt); [rebuild neighbour lists when some body moved more
+    than skin/2]; forces (pairs, walls); kick(dt/2); checks; output on schedule.
+
+`Simulation` is the Python API used by the CLI, the validation runs and the tests;
+`run(scene, out, restart)` is what `pardem run` calls.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from pardem.analysis.packing import bed_height, global_packing_fraction
+from pardem.bodies import Bodies, make_bodies
+from pardem.contact.broad import (element_pair_keys, expand_element_pairs,
+                                  find_body_pairs, needs_rebuild)
+from pardem.contact.history import ContactHistory, TOUCHING
+from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS
+from pardem.dynamics.integrator import drift_rotate, kick
+from pardem.dynamics.rotation import quat_multiply
+from pardem.dynamics.timestep import choose_time_step
+from pardem.errors import RunError
+from pardem.forces.effective import effective_modulus, slip_ratio
+from pardem.forces.normal import CLIP_NORMAL_FORCE
+from pardem.forces.sweep import (N_STATS, STAT_CONTACTS, STAT_ELASTIC_ENERGY,
+                                 STAT_FAILED_I, STAT_FAILED_J, STAT_FAILURES,
+                                 STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO, STAT_SOLVES,
+                                 STAT_WORST_I, STAT_WORST_J, new_stats, select_sweeps)
+from pardem.insertion import InsertionFailed, insert_bodies
+from pardem.scene import Scene
+from pardem.shapes.table import ShapeTable
+
+# Blow-up detection (documented in the README): a run stops with exit 1 when
+MAX_OVERLAP_FRACTION = 0.3   # an overlap exceeds this x the smaller equal-volume radius,
+ENERGY_GAIN_FRACTION = 0.05  # or mechanical energy rises by this x the peak kinetic energy
+CHECK_EVERY = 100            # steps between the NaN and energy checks
+
+
+@dataclass(frozen=True)
+class PrincipalElementTable:
+    """The ShapeTable's element poses re-expressed in each shape's principal frame, so
+    contact kernels pose elements straight from the integrator's principal quaternion."""
+
+    elem_params: np.ndarray
+    elem_offset: np.ndarray
+    elem_quat: np.ndarray
+    elem_equal_radius: np.ndarray
+    elem_box_lo: np.ndarray
+    elem_box_hi: np.ndarray
+    shape_elem_start: np.ndarray
+    shape_bound_radius: np.ndarray
+
+    @classmethod
+    def from_table(cls, table: ShapeTable) -> PrincipalElementTable:
+        n_elem = table.n_elements
+        shape_of_elem = np.repeat(np.arange(table.n_shapes), np.diff(table.shape_elem_start))
+        offset = np.empty((n_elem, 3))
+        quat = np.empty((n_elem, 4))
+        for e in range(n_elem):  # set-up only
+            q_a = table.shape_principal_quat[shape_of_elem[e]]
+            conj = q_a * np.array([1.0, -1.0, -1.0, -1.0])
+            rotation = _matrix(q_a)
+            offset[e] = rotation.T @ table.elem_offset[e]
+            quat_multiply(conj, np.ascontiguousarray(table.elem_quat[e]), quat[e])
+        return cls(np.ascontiguousarray(table.elem_params), offset, quat,
+                   np.ascontiguousarray(table.elem_equal_radius),
+                   np.ascontiguousarray(table.elem_box_lo),
+                   np.ascontiguousarray(table.elem_box_hi),
+                   np.ascontiguousarray(table.shape_elem_start),
+                   np.ascontiguousarray(table.shape_bound_radius))
+
+
+def _matrix(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+@dataclass
+class StepStatistics:
+    """Counters of the latest force evaluation and of the run so far."""
+
+    contacts: int = 0
+    wall_contacts: int = 0
+    solves: int = 0
+    iterations: int = 0
+    solver_failures: int = 0      # this evaluation
+    total_solver_failures: int = 0
+    rebuilds: int = 0
+    elastic_energy: float = 0.0
+
+
+class Simulation:
+    """One rank's share of a scene: bodies, walls, neighbour lists, contact history."""
+
+    def __init__(self, scene: Scene, dt: float | None = None):
+        self.scene = scene
+        self.dt = float(dt if dt is not None else choose_time_step(scene).dt)
+        self.shape_names = scene.shape_names
+        self.table = ShapeTable.from_shapes([spec.shape for spec in scene.shapes.values()])
+        self.elements = PrincipalElementTable.from_table(self.table)
+        self._set_up_materials()
+        self._set_up_walls()
+        self.bodies = self._create_bodies()
+        self.step_index = 0
+        self.time = 0.0
+        self.skin = float(scene.contact.skin)
+        self.tolerance = float(scene.contact.newton_tolerance)
+        self.max_iterations = int(scene.contact.newton_max_iterations)
+        self.morph_steps = int(DEFAULT_MORPH_STEPS)
+        self.distance_min_blockiness = float(DEFAULT_DISTANCE_MIN_BLOCKINESS)
+        self.gravity = np.asarray(scene.simulation.gravity, dtype=np.float64)
+        self.stats = StepStatistics()
+        self.pair_history = ContactHistory.empty()
+        self.wall_history = ContactHistory.empty()
+        self._pair_sweep, self._wall_sweep = select_sweeps(self.with_tangential,
+                                                           self.with_rolling)
+        self._pair_stats = new_stats()
+        self._wall_stats = new_stats()
+        self._peak_kinetic = 0.0
+        self._reference_energy: float | None = None
+        self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0}
+        self._rebuild()
+        self._compute_forces()
+
+    # ------------------------------------------------------------------ set-up
+
+    def _set_up_materials(self) -> None:
+        scene = self.scene
+        self.material_names = list(scene.materials)
+        index = {name: k for k, name in enumerate(self.material_names)}
+        self.material_index = index
+        count = len(self.material_names)
+        e_star = np.zeros((count, count))
+        params = np.zeros((count, count, 5))
+        self.with_tangential = False
+        self.with_rolling = False
+        for a, name_a in enumerate(self.material_names):
+            for b, name_b in enumerate(self.material_names):
+                ma, mb = scene.materials[name_a], scene.materials[name_b]
+                if ma.rigid and mb.rigid:
+                    continue  # two rigid materials (walls) never meet: 1/E* = 0
+                e_star[a, b] = effective_modulus(ma.youngs_modulus, ma.poisson_ratio,
+                                                 mb.youngs_modulus, mb.poisson_ratio)
+                inter = scene.interaction(name_a, name_b)
+                params[a, b] = [inter.damping_normal, inter.damping_tangential,
+                                inter.friction, inter.rolling_friction,
+                                slip_ratio(ma.youngs_modulus, ma.poisson_ratio,
+                                           mb.youngs_modulus, mb.poisson_ratio)]
+        used = {spec.material for spec in scene.shapes.values()}
+        used |= {wall.material for wall in scene.all_walls()}
+        for a in used:
+            for b in used:
+                inter = scene.interaction(a, b)
+                self.with_tangential |= inter.friction > 0.0
+                self.with_rolling |= inter.rolling_friction > 0.0
+        self.pair_e_star = e_star
+        self.pair_interaction = params
+
+    def _set_up_walls(self) -> None:
+        walls = self.scene.all_walls()
+        self.walls = walls
+        self.wall_point = np.array([w.point for w in walls], dtype=np.float64).reshape(-1, 3)
+        self.wall_normal = np.array([w.normal for w in walls], dtype=np.float64).reshape(-1, 3)
+        wall_material = [self.material_index[w.material] for w in walls]
+        # tables indexed [wall, body material]
+        count = len(self.material_names)
+        self.wall_e_star = np.ascontiguousarray(
+            self.pair_e_star[wall_material].reshape(len(walls), count))
+        self.wall_interaction = np.ascontiguousarray(
+            self.pair_interaction[wall_material].reshape(len(walls), count, 5))
+
+    def _create_bodies(self) -> Bodies:
+        scene = self.scene
+        shape_index = {name: k for k, name in enumerate(self.shape_names)}
+        n_explicit = len(scene.particles)
+        shapes = [shape_index[p.shape] for p in scene.particles]
+        positions = [p.position for p in scene.particles]
+        own_quats = [p.orientation for p in scene.particles]
+        velocities = [p.velocity for p in scene.particles]
+        spins = [p.angular_velocity for p in scene.particles]
+        fixed_principal = np.zeros((n_explicit, 4))
+        for row, p in enumerate(scene.particles):
+            quat_multiply(np.asarray(p.orientation, dtype=np.float64),
+                          np.ascontiguousarray(self.table.shape_principal_quat[shapes[row]]),
+                          fixed_principal[row])
+        requests = []
+        for ins in scene.insertions:
+            s = shape_index[ins.shape]
+            lo, hi = ins.centre_region(float(self.table.shape_bound_radius[s]))
+            requests.append((s, ins.count, np.asarray(lo), np.asarray(hi), ins.seed))
+        try:
+            ins_pos, ins_principal, ins_shape = insert_bodies(
+                np.asarray(positions, dtype=np.float64).reshape(-1, 3), fixed_principal,
+                np.asarray(shapes, dtype=np.int64), requests, self.elements)
+        except InsertionFailed as exc:
+            raise RunError(f"{scene.file}: {exc}") from None
+        # inserted orientations are drawn as principal quaternions; convert to own frame
+        q_a = self.table.shape_principal_quat[ins_shape]
+        ins_own = np.empty_like(ins_principal)
+        for row in range(len(ins_shape)):  # set-up only
+            conj = q_a[row] * np.array([1.0, -1.0, -1.0, -1.0])
+            quat_multiply(ins_principal[row], conj, ins_own[row])
+        ins_velocity = [scene.insertions[k].velocity for k, (_, count, _, _, _)
+                        in enumerate(requests) for _ in range(count)]
+        shape_all = np.concatenate([np.asarray(shapes, dtype=np.int64), ins_shape])
+        material = np.array([self.material_index[self.scene.shapes[self.shape_names[s]].material]
+                             for s in shape_all], dtype=np.int64)
+        density = np.array([self.scene.materials[self.material_names[m]].density
+                            for m in material], dtype=np.float64)
+        return make_bodies(
+            self.table, shape_all, density, material,
+            np.concatenate([np.asarray(positions, dtype=np.float64).reshape(-1, 3), ins_pos]),
+            np.concatenate([np.asarray(own_quats, dtype=np.float64).reshape(-1, 4), ins_own]),
+            np.concatenate([np.asarray(velocities, dtype=np.float64).reshape(-1, 3),
+                            np.asarray(ins_velocity, dtype=np.float64).reshape(-1, 3)]),
+            np.concatenate([np.asarray(spins, dtype=np.float64).reshape(-1, 3),
+                            np.zeros((len(ins_shape), 3))]))
+
+    # ------------------------------------------------------------------ neighbour lists
+
+    def _rebuild(self) -> None:
+        started = time.perf_counter()
+        b = self.bodies
+        bound = self.table.shape_bound_radius[b.shape]
+        body_pairs = find_body_pairs(b.position, bound, b.id, len(b), self.skin)
+        pairs = expand_element_pairs(body_pairs, b.position, b.quaternion, b.shape,
+                                     self.elements.shape_elem_start, self.elements.elem_offset,
+                                     self.table.elem_bound_radius, self.skin)
+        self.pairs = np.ascontiguousarray(pairs)
+        keys = element_pair_keys(pairs, b.id, b.shape, self.elements.shape_elem_start)
+        self.pair_history = self.pair_history.carry(keys)
+        self.wall_candidates, wall_keys = self._wall_candidates(bound)
+        self.wall_history = self.wall_history.carry(wall_keys)
+        self.position_at_build = b.position.copy()
+        self.stats.rebuilds += 1
+        self.timings["neighbours"] += time.perf_counter() - started
+
+    def _wall_candidates(self, bound: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(row, element, wall) of every element of a body whose bounding sphere is within
+        the skin of a wall, with history keys [id << 20 | element, wall], sorted."""
+        b = self.bodies
+        if not len(self.walls) or not len(b):
+            return np.empty((0, 3), dtype=np.int64), np.empty((0, 2), dtype=np.int64)
+        height = np.einsum("bwk,wk->bw", b.position[:, None, :] - self.wall_point[None],
+                           self.wall_normal)
+        rows, walls = np.nonzero(height < bound[:, None] + self.skin)
+        start = self.elements.shape_elem_start
+        counts = start[b.shape[rows] + 1] - start[b.shape[rows]]
+        row_rep = np.repeat(rows, counts)
+        wall_rep = np.repeat(walls, counts)
+        local = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        elem = start[b.shape[row_rep]] + local
+        keys = np.column_stack([(b.id[row_rep] << 20) | local, wall_rep]).astype(np.int64)
+        order = np.lexsort((keys[:, 1], keys[:, 0]))
+        candidates = np.column_stack([row_rep, elem, wall_rep]).astype(np.int64)[order]
+        return np.ascontiguousarray(candidates), np.ascontiguousarray(keys[order])
+
+    # ------------------------------------------------------------------ forces
+
+    def _compute_forces(self) -> None:
+        started = time.perf_counter()
+        b = self.bodies
+        b.refresh_angular_velocity()
+        b.force[:] = 0.0
+        b.torque[:] = 0.0
+        e = self.elements
+        pair_stats = self._pair_stats
+        pair_stats[:] = new_stats()
+        self._pair_sweep(self.pairs, b.position, b.quaternion, b.velocity, b.angular_velocity,
+                         b.mass, b.material, e.elem_params, e.elem_offset, e.elem_quat,
+                         e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, self.pair_e_star,
+                         self.pair_interaction, self.pair_history.floats,
+                         self.pair_history.ints, self.tolerance, self.max_iterations,
+                         self.morph_steps, self.distance_min_blockiness, self.dt,
+                         CLIP_NORMAL_FORCE, b.force, b.torque, pair_stats)
+        wall_stats = self._wall_stats
+        wall_stats[:] = new_stats()
+        self._wall_sweep(self.wall_candidates, b.position, b.quaternion, b.velocity,
+                         b.angular_velocity, b.mass, b.material, e.elem_params, e.elem_offset,
+                         e.elem_quat, e.elem_equal_radius, self.wall_point, self.wall_normal,
+                         self.wall_e_star, self.wall_interaction, self.wall_history.floats,
+                         self.wall_history.ints, self.dt, CLIP_NORMAL_FORCE, b.force,
+                         b.torque, wall_stats)
+        s = self.stats
+        s.contacts = int(pair_stats[STAT_CONTACTS])
+        s.wall_contacts = int(wall_stats[STAT_CONTACTS])
+        s.solves = int(pair_stats[STAT_SOLVES])
+        s.iterations = int(pair_stats[STAT_ITERATIONS])
+        s.solver_failures = int(pair_stats[STAT_FAILURES])
+        s.total_solver_failures += s.solver_failures
+        s.elastic_energy = float(pair_stats[STAT_ELASTIC_ENERGY] + wall_stats[STAT_ELASTIC_ENERGY])
+        self.timings["forces"] += time.perf_counter() - started
+        self._check_overlaps(pair_stats, wall_stats)
+
+    # ------------------------------------------------------------------ stepping
+
+    def step(self, count: int = 1) -> None:
+        """Advance `count` steps of dt."""
+        b = self.bodies
+        half = 0.5 * self.dt
+        for _ in range(count):
+            started = time.perf_counter()
+            kick(b.velocity, b.angular_momentum, b.force, b.torque, b.inv_mass, self.gravity,
+                 half)
+            drift_rotate(b.position, b.velocity, b.quaternion, b.angular_momentum,
+                         b.inv_inertia, b.inv_mass, self.dt)
+            self.timings["integration"] += time.perf_counter() - started
+            if needs_rebuild(b.position, self.position_at_build, self.skin):
+                self._rebuild()
+            self._compute_forces()
+            started = time.perf_counter()
+            kick(b.velocity, b.angular_momentum, b.force, b.torque, b.inv_mass, self.gravity,
+                 half)
+            self.timings["integration"] += time.perf_counter() - started
+            self.step_index += 1
+            self.time = self.step_index * self.dt
+            if self.step_index % CHECK_EVERY == 0:
+                self.check_health()
+
+    # ------------------------------------------------------------------ checks
+
+    def mechanical_energy(self) -> float:
+        """Kinetic + gravitational potential + elastic contact energy [J]."""
+        b = self.bodies
+        b.refresh_angular_velocity()
+        potential = -float(np.sum(b.mass * (b.position @ self.gravity)))
+        return b.kinetic_energy() + potential + self.stats.elastic_energy
+
+    def check_health(self) -> None:
+        """Stop the run (RunError) on NaN state or on energy gained in a passive system."""
+        b = self.bodies
+        finite = np.isfinite(b.position).all(axis=1) & np.isfinite(b.velocity).all(axis=1)
+        if not finite.all():
+            bad = b.id[~finite][:10].tolist()
+            raise RunError(f"blow-up at step {self.step_index} (t = {self.time:.6g} s): "
+                           f"non-finite position or velocity of particle id(s) {bad}")
+        kinetic = b.kinetic_energy()
+        self._peak_kinetic = max(self._peak_kinetic, kinetic)
+        energy = self.mechanical_energy()
+        if self._reference_energy is None:
+            self._reference_energy = energy
+            return
+        gained = energy - self._reference_energy
+        if self._peak_kinetic > 0.0 and gained > ENERGY_GAIN_FRACTION * self._peak_kinetic:
+            fastest = b.id[np.argsort(-np.einsum("ij,ij->i", b.velocity, b.velocity))[:5]]
+            raise RunError(
+                f"blow-up at step {self.step_index} (t = {self.time:.6g} s): mechanical energy "
+                f"rose by {gained:.3g} J ({gained / self._peak_kinetic:.1%} of the peak kinetic "
+                f"energy) in a system without energy input; fastest particle id(s) "
+                f"{fastest.tolist()}; reduce dt (now {self.dt:.3g} s)")
+
+    def _check_overlaps(self, pair_stats: np.ndarray, wall_stats: np.ndarray) -> None:
+        worst = max(pair_stats[STAT_MAX_OVERLAP_RATIO], wall_stats[STAT_MAX_OVERLAP_RATIO])
+        if worst <= MAX_OVERLAP_FRACTION:
+            return
+        if pair_stats[STAT_MAX_OVERLAP_RATIO] >= wall_stats[STAT_MAX_OVERLAP_RATIO]:
+            i, j = int(pair_stats[STAT_WORST_I]), int(pair_stats[STAT_WORST_J])
+            what = f"particles {self.bodies.id[i]} and {self.bodies.id[j]}"
+        else:
+            i, w = int(wall_stats[STAT_WORST_I]), -2 - int(wall_stats[STAT_WORST_J])
+            what = f"particle {self.bodies.id[i]} and wall {w}"
+        raise RunError(
+            f"blow-up at step {self.step_index} (t = {self.time:.6g} s): overlap of {what} is "
+            f"{worst:.2f} x the smaller equal-volume radius (limit {MAX_OVERLAP_FRACTION}); "
+            f"reduce dt (now {self.dt:.3g} s)")
+
+    # ------------------------------------------------------------------ views
+
+    def own_orientations(self) -> np.ndarray:
+        return self.bodies.own_quaternions(self.table)
+
+    def contact_count(self) -> int:
+        return int(self.pair_history.ints[:, TOUCHING].sum())
+
+
+# ---------------------------------------------------------------------- pardem run
+
+
+def total_steps(scene: Scene, dt: float) -> int:
+    settings = scene.simulation
+    if settings.steps is not None:
+        return int(settings.steps)
+    return int(math.ceil(settings.t_end / dt - 1e-9))
+
+
+def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Simulation:
+    """`pardem run`: simulate the scene to its end, writing frames to `out`.
+
+    Until the domain decomposition lands every rank of an MPI launch integrates all
+    bodies (replicated, identical by construction) and rank 0 alone contributes rows to
+    the collective write.
+    """
+    from mpi4py import MPI
+
+    from pardem.cli.progress import Progress
+    from pardem.io.frames import FrameWriter
+
+    if restart is not None:
+        raise RunError("pardem run --restart: checkpoint/restart is not implemented yet")
+    comm = MPI.COMM_WORLD
+    say = console.info if console is not None else (lambda line: None)
+    started = time.perf_counter()
+    sim = Simulation(scene)
+    steps = total_steps(scene, sim.dt)
+    output_every = max(1, int(round(scene.simulation.output_every / sim.dt)))
+    say(f"pardem: {len(sim.bodies)} bodies, {len(sim.shape_names)} shape(s), "
+        f"{len(sim.walls)} wall(s); dt = {sim.dt:.4g} s, {steps} steps, a frame every "
+        f"{output_every} steps -> {out}; set-up {time.perf_counter() - started:.1f} s")
+    if comm.size > 1:
+        say(f"pardem: {comm.size} ranks: domain decomposition is not implemented yet, so "
+            "every rank integrates all bodies and rank 0 writes")
+    progress = Progress(steps, enabled=console is not None and console.verbosity > 0
+                        and comm.rank == 0)
+    mine = comm.rank == 0
+    slab_bounds = np.array([-np.inf, np.inf])
+
+    def write(writer: FrameWriter) -> None:
+        b = sim.bodies
+        rows = slice(None) if mine else slice(0, 0)
+        b.refresh_angular_velocity()
+        writer.write_frame(
+            sim.step_index, sim.time, b.id[rows].astype(np.int64),
+            b.shape[rows].astype(np.int32), b.position[rows].copy(),
+            sim.own_orientations()[rows], b.velocity[rows].copy(),
+            b.angular_velocity[rows].copy(), slab_bounds, 1.0,
+            sim.stats.total_solver_failures)
+
+    with FrameWriter(out, comm, scene, sim.table, sim.dt) as writer:
+        write(writer)
+        while sim.step_index < steps:
+            chunk = min(output_every - sim.step_index % output_every, steps - sim.step_index)
+            sim.step(chunk)
+            progress.update(sim.step_index, sim.time, sim.stats.contacts + sim.stats.wall_contacts,
+                            sim.stats.total_solver_failures)
+            if sim.step_index % output_every == 0 or sim.step_index == steps:
+                write(writer)
+    progress.finish(sim.step_index, sim.time, sim.stats.contacts + sim.stats.wall_contacts,
+                    sim.stats.total_solver_failures)
+    wall = time.perf_counter() - started
+    if scene.container is not None and comm.rank == 0 and len(sim.bodies):
+        lo, hi = scene.container.lo, scene.container.hi
+        b = sim.bodies
+        fraction = global_packing_fraction(
+            sim.table.shape_volume[b.shape], b.position[:, 2],
+            sim.table.shape_equal_radius[b.shape], lo[2], (hi[0] - lo[0]) * (hi[1] - lo[1]))
+        say(f"pardem: global packing fraction {fraction:.4f} (particle volume / floor area x "
+            f"bed height {bed_height(b.position[:, 2], sim.table.shape_equal_radius[b.shape], lo[2]) * 1e3:.2f} mm; "
+            f"kinetic energy {b.kinetic_energy():.3g} J)")
+    say(f"pardem: done in {wall:.1f} s ({steps / max(wall, 1e-9):,.0f} steps/s, "
+        f"{steps * len(sim.bodies) / max(wall, 1e-9):,.0f} particle-steps/s); "
+        f"solver failures {sim.stats.total_solver_failures}; wrote {out}")
+    return sim
