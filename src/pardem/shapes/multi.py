@@ -14,8 +14,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 from pardem.shapes import massprops
+from pardem.shapes.kernels import shape_function
 from pardem.shapes.quaternion import matrix_to_quaternion, normalise_quaternion, quaternion_to_matrix
 from pardem.shapes.superquadric import (
     PolySuperquadric,
@@ -115,12 +117,62 @@ def boxes_disjoint(box_a, box_b) -> bool:
     return False
 
 
+@njit(cache=True)
+def _line_intervals(params, base, direction, half):
+    """Per line base[k] + tau direction, tau in [-half[k], half[k]]: the inside interval
+    (entry, exit) and whether the line hits the element at all. Golden-section search
+    for the minimum of the convex F, then bisection for each surface crossing."""
+    count = half.shape[0]
+    entry = np.zeros(count)
+    exit_ = np.zeros(count)
+    hit = np.zeros(count, dtype=np.bool_)
+    golden = (math.sqrt(5.0) - 1.0) / 2.0
+
+    def along(k, tau):
+        return shape_function(params, base[k, 0] + tau * direction[0],
+                              base[k, 1] + tau * direction[1], base[k, 2] + tau * direction[2])
+
+    for k in range(count):
+        lo, hi = -half[k], half[k]
+        inner_lo, inner_hi = hi - golden * (hi - lo), lo + golden * (hi - lo)
+        f_lo, f_hi = along(k, inner_lo), along(k, inner_hi)
+        for _ in range(_GOLDEN_STEPS):
+            if f_lo < f_hi:
+                hi = inner_hi
+                inner_hi, f_hi = inner_lo, f_lo
+                inner_lo = hi - golden * (hi - lo)
+                f_lo = along(k, inner_lo)
+            else:
+                lo = inner_lo
+                inner_lo, f_lo = inner_hi, f_hi
+                inner_hi = lo + golden * (hi - lo)
+                f_hi = along(k, inner_hi)
+        lowest = 0.5 * (lo + hi)
+        if not along(k, lowest) < 0.0:
+            continue
+        hit[k] = True
+        for side in range(2):
+            outside = -half[k] if side == 0 else half[k]
+            inside = lowest
+            for _ in range(_BISECTION_STEPS):
+                middle = 0.5 * (outside + inside)
+                if along(k, middle) < 0.0:
+                    inside = middle
+                else:
+                    outside = middle
+            if side == 0:
+                entry[k] = 0.5 * (outside + inside)
+            else:
+                exit_[k] = 0.5 * (outside + inside)
+    return entry, exit_, hit
+
+
 def _column_interval(element: Element, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Body-frame z-interval [start, end] where the column (x, y, .) is inside the element.
 
     The element is convex (n1, n2 >= 2), so F along a line is convex and its inside part
-    is one interval: golden-section search for the minimum of F on the chord of the
-    element's bounding sphere, then bisection for the entry and exit crossings.
+    is one interval (`_line_intervals`, compiled: this is the cost of a multi's mass
+    properties).
     Columns that miss the element get start = end = 0 (a zero-length interval).
     """
     params = element.shape.params()
@@ -138,38 +190,9 @@ def _column_interval(element: Element, x: np.ndarray, y: np.ndarray) -> tuple[np
     base = np.stack([dx[active], dy[active], np.zeros_like(half)], axis=1) @ element.rotation
     direction = element.rotation[2]
 
-    def along(tau: np.ndarray) -> np.ndarray:
-        return shape_function_values(params, base + tau[:, None] * direction)
-
-    golden = (math.sqrt(5.0) - 1.0) / 2.0
-    lo, hi = -half, half.copy()
-    inner_lo, inner_hi = hi - golden * (hi - lo), lo + golden * (hi - lo)
-    f_lo, f_hi = along(inner_lo), along(inner_hi)
-    for _ in range(_GOLDEN_STEPS):
-        keep_left = f_lo < f_hi
-        lo = np.where(keep_left, lo, inner_lo)
-        hi = np.where(keep_left, inner_hi, hi)
-        probe = np.where(keep_left, hi - golden * (hi - lo), lo + golden * (hi - lo))
-        f_probe = along(probe)
-        inner_lo, inner_hi, f_lo, f_hi = (
-            np.where(keep_left, probe, inner_hi),
-            np.where(keep_left, inner_lo, probe),
-            np.where(keep_left, f_probe, f_hi),
-            np.where(keep_left, f_lo, f_probe),
-        )
-    lowest = 0.5 * (lo + hi)
-    hit = along(lowest) < 0.0
-
-    def crossing(outside: np.ndarray, inside: np.ndarray) -> np.ndarray:
-        for _ in range(_BISECTION_STEPS):
-            middle = 0.5 * (outside + inside)
-            is_inside = along(middle) < 0.0
-            inside = np.where(is_inside, middle, inside)
-            outside = np.where(is_inside, outside, middle)
-        return 0.5 * (outside + inside)
-
-    entry = crossing(-half, lowest)
-    exit_ = crossing(half.copy(), lowest)
+    entry, exit_, hit = _line_intervals(np.ascontiguousarray(params, dtype=np.float64),
+                                        np.ascontiguousarray(base), np.ascontiguousarray(direction),
+                                        np.ascontiguousarray(half))
     start[active] = np.where(hit, entry + offset[2], 0.0)
     end[active] = np.where(hit, exit_ + offset[2], 0.0)
     return start, end
