@@ -117,14 +117,10 @@ def independent_check(batch, out):
     lam = a["warm_lambda"]
 
     def value_grad(rows, X):
-        F = np.empty(len(X))
-        g = np.empty((len(X), 3))
-        for key in np.unique(params[rows], axis=0):
-            m = np.all(params[rows] == key, axis=1)
-            local = np.einsum("pji,pj->pi", Rs[rows][m], X[m] - pos[rows][m])
-            Fk, gk = ref.own_value_grad(key, local)
-            F[m], g[m] = Fk, np.einsum("pij,pj->pi", Rs[rows][m], gk)
-        return F, g
+        # the reference's scalar-parameter F broadcasts over rows with params transposed
+        local = np.einsum("pji,pj->pi", Rs[rows], X - pos[rows])
+        F, g = ref.own_value_grad(params[rows].T, local)
+        return F, np.einsum("pij,pj->pi", Rs[rows], g)
 
     rows_i, rows_j = np.arange(P), np.arange(P, 2 * P)
     Fi, gi = value_grad(rows_i, X0)
@@ -135,20 +131,29 @@ def independent_check(batch, out):
     resid = np.maximum(np.linalg.norm(gi + lam[:, None] ** 2 * gj, axis=1) / np.linalg.norm(gi, axis=1),
                        np.abs(Fi - Fj))
     n = gi / np.linalg.norm(gi, axis=1)[:, None]
+    touching = Fi < 0
 
     def crossing(rows, sign):
+        """Distance from X0 along sign * n to the element's surface (X0 inside or outside)."""
         lo = np.zeros(P)
-        hi = 3.0 * np.max(params[rows, :6], axis=1)
+        # inside: any point beyond the element; outside: the line's closest approach to
+        # the element's origin (inside for the shapes here, else NaN: the line misses)
+        beyond = 3.0 * np.max(params[rows, :6], axis=1) + np.linalg.norm(X0 - pos[rows], axis=1)
+        closest = np.einsum("pi,pi->p", pos[rows] - X0, sign[:, None] * n)
+        hi = np.where(touching, beyond, closest)
+        bracketed = touching | (value_grad(rows, X0 + sign[:, None] * hi[:, None] * n)[0] < 0)
         for _ in range(80):
             mid = 0.5 * (lo + hi)
-            inside = value_grad(rows, X0 + sign * mid[:, None] * n)[0] < 0
-            lo = np.where(inside, mid, lo)
-            hi = np.where(inside, hi, mid)
-        return sign * 0.5 * (lo + hi)
+            on_start_side = (value_grad(rows, X0 + sign[:, None] * mid[:, None] * n)[0] < 0) == touching
+            lo = np.where(on_start_side, mid, lo)
+            hi = np.where(on_start_side, hi, mid)
+        return np.where(bracketed, 0.5 * (lo + hi), np.nan)
 
-    touching = Fi < 0
-    ov_ref = crossing(rows_i, 1.0) - crossing(rows_j, -1.0)
-    return resid, np.where(touching, ov_ref, np.nan), scale
+    # touching: gamma - tau (surface points along +n and -n); apart: minus the gap along n,
+    # from X0 back to i (-n) and to j (+n)
+    towards_i = np.where(touching, 1.0, -1.0)
+    ov_ref = np.where(touching, 1.0, -1.0) * (crossing(rows_i, towards_i) + crossing(rows_j, -towards_i))
+    return resid, ov_ref, scale
 
 
 def summarise(name, out, resid, ov_ref, target, scale):

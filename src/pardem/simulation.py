@@ -20,7 +20,7 @@ from pardem.contact.broad import (element_pair_keys, expand_element_pairs,
                                   find_body_pairs, needs_rebuild)
 from pardem.contact.history import ContactHistory, TOUCHING
 from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS
-from pardem.dynamics.integrator import drift_rotate, kick
+from pardem.dynamics.integrator import drift_rotate, kick, predict_velocities
 from pardem.dynamics.rotation import quat_multiply
 from pardem.dynamics.timestep import choose_time_step
 from pardem.errors import RunError
@@ -124,6 +124,8 @@ class Simulation:
         self._wall_stats = new_stats()
         self._peak_kinetic = 0.0
         self._reference_energy: float | None = None
+        self._predicted_velocity = np.zeros((0, 3))
+        self._predicted_angular_velocity = np.zeros((0, 3))
         self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0}
         self._rebuild()
         self._compute_forces()
@@ -266,13 +268,18 @@ class Simulation:
     def _compute_forces(self) -> None:
         started = time.perf_counter()
         b = self.bodies
-        b.refresh_angular_velocity()
+        if self._predicted_velocity.shape != b.velocity.shape:
+            self._predicted_velocity = np.zeros_like(b.velocity)
+            self._predicted_angular_velocity = np.zeros_like(b.velocity)
+        v, w = self._predicted_velocity, self._predicted_angular_velocity
+        predict_velocities(b.quaternion, b.velocity, b.angular_momentum, b.force, b.torque,
+                           b.inv_mass, b.inv_inertia, self.gravity, 0.5 * self.dt, v, w)
         b.force[:] = 0.0
         b.torque[:] = 0.0
         e = self.elements
         pair_stats = self._pair_stats
         pair_stats[:] = new_stats()
-        self._pair_sweep(self.pairs, b.position, b.quaternion, b.velocity, b.angular_velocity,
+        self._pair_sweep(self.pairs, b.position, b.quaternion, v, w,
                          b.mass, b.material, e.elem_params, e.elem_offset, e.elem_quat,
                          e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, self.pair_e_star,
                          self.pair_interaction, self.pair_history.floats,
@@ -281,8 +288,7 @@ class Simulation:
                          CLIP_NORMAL_FORCE, b.force, b.torque, pair_stats)
         wall_stats = self._wall_stats
         wall_stats[:] = new_stats()
-        self._wall_sweep(self.wall_candidates, b.position, b.quaternion, b.velocity,
-                         b.angular_velocity, b.mass, b.material, e.elem_params, e.elem_offset,
+        self._wall_sweep(self.wall_candidates, b.position, b.quaternion, v, w, b.mass, b.material, e.elem_params, e.elem_offset,
                          e.elem_quat, e.elem_equal_radius, self.wall_point, self.wall_normal,
                          self.wall_e_star, self.wall_interaction, self.wall_history.floats,
                          self.wall_history.ints, self.dt, CLIP_NORMAL_FORCE, b.force,

@@ -118,8 +118,13 @@ def test_random_orientations_against_independent_reference(kind):
         oj, (ov_ref, n_ref, point_ref, X_ref) = reference_case(rng, pi, pj, qi, qj, depth)
         _, out = solve(pi, np.zeros(3), qi, pj, oj, qj)
         assert out["status"][0] == narrow.STATUS_CONVERGED
-        assert out["overlap"][0] == pytest.approx(ov_ref, rel=1e-6, abs=1e-12)
         np.testing.assert_allclose(out["normal"][0], n_ref, atol=1e-7)
+        if depth < 0:  # apart: the one-step separation estimate at X0 (no surface points)
+            assert ov_ref <= out["overlap"][0] < 0
+            assert out["overlap"][0] == pytest.approx(ov_ref, rel=2e-2)
+            np.testing.assert_allclose(out["point"][0], X_ref, atol=1e-7)
+            continue
+        assert out["overlap"][0] == pytest.approx(ov_ref, rel=1e-6, abs=1e-12)
         np.testing.assert_allclose(out["point"][0], point_ref, atol=1e-7)
 
 
@@ -221,14 +226,18 @@ def test_fallbacks_are_taken_and_reported():
     assert out["overlap"][0] == pytest.approx(r[0] + r[1] - 1.75, rel=1e-12)
 
 
-def test_separation_estimate_when_apart():
+def test_separation_estimate_is_a_lower_bound_of_the_gap():
+    """Apart: overlap = -(one own-gauge Newton step from X0 to each surface), a lower
+    bound of the gap along n (convex gauges); its error table is in bench_narrow.py."""
     rng = np.random.default_rng(8)
     for _ in range(4):
         pi, pj, qi, qj = random_pair(rng, n_range=(2.0, 6.0))
-        oj, (ov_ref, *_rest) = reference_case(rng, pi, pj, qi, qj, -0.1)
-        _, out = solve(pi, np.zeros(3), qi, pj, oj, qj)
-        assert ov_ref < 0
-        assert out["overlap"][0] == pytest.approx(ov_ref, rel=1e-6)
+        for depth in (-0.1, -0.01):
+            oj, (ov_ref, *_rest) = reference_case(rng, pi, pj, qi, qj, depth)
+            _, out = solve(pi, np.zeros(3), qi, pj, oj, qj)
+            assert out["status"][0] == narrow.STATUS_CONVERGED
+            assert ov_ref <= out["overlap"][0] < 0
+            assert out["overlap"][0] == pytest.approx(ov_ref, rel=0.05)
 
 
 def test_linear_solve_and_regularisation_path():

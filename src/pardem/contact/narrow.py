@@ -11,8 +11,9 @@ F_i(X0) < 0 (then also F_j(X0) < 0). With n = grad F_i / |grad F_i| (from i towa
 the surface points are X_i = X0 + gamma n (gamma > 0: leaving i along its outward
 normal) and X_j = X0 + tau n (tau < 0: j's outward normal at X0 is -n); each comes from
 a 1-D Newton iteration, and the overlap is delta = gamma - tau. The contact point is the
-midpoint (X_i + X_j) / 2. A pair that does not touch gets the same construction, which
-then gives gamma < 0 < tau and a negative overlap: the separation along n.
+midpoint (X_i + X_j) / 2. A pair that does not touch (X0 outside both) skips the surface
+iterations: its overlap is separation_estimate, a negative lower bound of the gap along
+n, and its point is X0. The whole solve runs in element i's own frame.
 
 Robustness (docs/physics.md, "Contact detection"):
 - Newton runs on G_k = (F_k + 1)^(1/m) - 1 with ONE exponent m shared by both elements
@@ -53,9 +54,12 @@ STATUS_LAST_ITERATE = 1
 STATUS_SPHERE_FALLBACK = 2
 STATUS_RETRY_CONVERGED = 3
 
-# Defaults chosen with benchmarks/bench_narrow.py (table in docs/internals.md, "Contact").
+# Defaults chosen with benchmarks/bench_narrow.py (work-precision table in benchmarks/README.md,
+# "Narrow phase"): tol 1e-10 keeps the overlap error <= 2e-8 at the cost of 1e-8; the cap of
+# 20 is above the largest final-stage count seen (17 with the morph stages); morph 2 is the
+# fewest steps with no failure; G (any n1 >= 2) converges like F here and is kept for n > 8.
 DEFAULT_TOLERANCE = 1e-10
-DEFAULT_MAX_ITERATIONS = 40
+DEFAULT_MAX_ITERATIONS = 20
 DEFAULT_MORPH_STEPS = 2
 DEFAULT_DISTANCE_MIN_BLOCKINESS = 2.0
 
@@ -69,11 +73,20 @@ REGULARISATION = 1e-8  # mu / max |entry| of the regularised solve
 SURFACE_MAX_ITERATIONS = 60
 DENSITY_FLOOR = 1e-300  # keeps h^(1/m - 1) finite at an element's exact centre
 
-WORK_ROWS = 16  # rows of the (WORK_ROWS, 3) scratch array, see make_workspace
+# rows of the (WORK_ROWS, 3) scratch array: 0 own-frame gradient, 1 previous X, 2/3-5 and
+# 6/7-9 gradient/Hessian of i and j, 10-12 j's own-frame Hessian, then these:
+RELATIVE_ROT_ROWS = 13  # 13-15: R_i^T R_j
+RELATIVE_ORIGIN_ROW = 16  # R_i^T (o_j - o_i)
+X_OWN_ROW = 17  # the midway point in i's frame
+NORMAL_OWN_ROW = 18
+POINT_OWN_ROW = 19
+ORIGIN_ROW = 20  # zeros: i's origin in its own frame
+IDENTITY_ROWS = 21  # 21-23: i's rotation in its own frame
+WORK_ROWS = 24
 
 
 def make_workspace():
-    """Scratch arrays for one solver instance: (work (16, 3), system (4, 5), morph (2, 8)).
+    """Scratch arrays for one solver instance: (work (WORK_ROWS, 3), system (4, 5), morph (2, 8)).
 
     Allocated once per sweep, so the per-pair code allocates nothing.
     """
@@ -149,8 +162,34 @@ def common_exponent_transform(F, grad, hess, exponent):
 
 
 @njit(cache=True)
-def world_value_grad_hess(params, origin, rot, X, exponent, g_own, h_own, grad, hess):
-    """G_k(X) in world coordinates with grad = R grad_own, hess = R H_own R^T (Eq. 13)."""
+def to_parent_frame(origin, rot, x, out):
+    """out = origin + R x (inverse of to_own_frame)."""
+    for a in range(3):
+        out[a] = origin[a] + rot[a, 0] * x[0] + rot[a, 1] * x[1] + rot[a, 2] * x[2]
+
+
+@njit(cache=True)
+def relative_pose(o_i, R_i, o_j, R_j, o_ij, R_ij):
+    """Pose of element j in element i's own frame: o_ij = R_i^T (o_j - o_i), R_ij = R_i^T R_j."""
+    x, y, z = to_own_frame(o_i, R_i, o_j)
+    o_ij[0] = x
+    o_ij[1] = y
+    o_ij[2] = z
+    for a in range(3):
+        for b in range(3):
+            R_ij[a, b] = R_i[0, a] * R_j[0, b] + R_i[1, a] * R_j[1, b] + R_i[2, a] * R_j[2, b]
+
+
+@njit(cache=True)
+def own_value_grad_hess(params, X, exponent, grad, hess):
+    """G(X) with X in the element's own frame: no rotation needed (element i)."""
+    F = shape_function_grad_hess(params, X[0], X[1], X[2], grad, hess)
+    return common_exponent_transform(F, grad, hess, exponent)
+
+
+@njit(cache=True)
+def framed_value_grad_hess(params, origin, rot, X, exponent, g_own, h_own, grad, hess):
+    """G(X) of an element posed (origin, rot) in the frame of X: grad = R g, hess = R H R^T."""
     x, y, z = to_own_frame(origin, rot, X)
     F = shape_function_grad_hess(params, x, y, z, g_own, h_own)
     G = common_exponent_transform(F, g_own, h_own, exponent)
@@ -264,12 +303,14 @@ def residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale):
 
 
 @njit(cache=True)
-def midway_point_newton(p_i, o_i, R_i, p_j, o_j, R_j, exponent, scale, X, lam, tolerance, max_iterations, work, system):
+def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system):
     """Solve Eq. 12 by the capped, line-searched, regularised Newton iteration of Eq. 13.
 
-    X (world, float64[3]) holds the start and receives the last iterate; lam is the
-    start multiplier. Returns (converged, iterations, lambda, G_i, G_j) at the last
-    iterate; work rows 2/3-5 and 6/7-9 then hold the world gradients/Hessians of i and j.
+    Works in element i's own frame (F_i needs no rotation); element j is posed there by
+    (o_ij, R_ij) (relative_pose). X (float64[3], i's frame) holds the start and receives
+    the last iterate; lam is the start multiplier. Returns (converged, iterations,
+    lambda, G_i, G_j) at the last iterate; work rows 2/3-5 and 6/7-9 then hold the
+    gradients/Hessians (i's frame) of i and j there.
     """
     g_own = work[0]
     h_own = work[10:13]
@@ -278,8 +319,8 @@ def midway_point_newton(p_i, o_i, R_i, p_j, o_j, R_j, exponent, scale, X, lam, t
     grad_j = work[6]
     hess_j = work[7:10]
     X_old = work[1]
-    G_i = world_value_grad_hess(p_i, o_i, R_i, X, exponent, g_own, h_own, grad_i, hess_i)
-    G_j = world_value_grad_hess(p_j, o_j, R_j, X, exponent, g_own, h_own, grad_j, hess_j)
+    G_i = own_value_grad_hess(p_i, X, exponent, grad_i, hess_i)
+    G_j = framed_value_grad_hess(p_j, o_ij, R_ij, X, exponent, g_own, h_own, grad_j, hess_j)
     merit, worst = residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale)
     if worst < tolerance:
         return True, 0, lam, G_i, G_j
@@ -316,8 +357,8 @@ def midway_point_newton(p_i, o_i, R_i, p_j, o_j, R_j, exponent, scale, X, lam, t
             X[1] = X_old[1] + alpha * scale * du1
             X[2] = X_old[2] + alpha * scale * du2
             lam = lam_old + alpha * dlam
-            G_i = world_value_grad_hess(p_i, o_i, R_i, X, exponent, g_own, h_own, grad_i, hess_i)
-            G_j = world_value_grad_hess(p_j, o_j, R_j, X, exponent, g_own, h_own, grad_j, hess_j)
+            G_i = own_value_grad_hess(p_i, X, exponent, grad_i, hess_i)
+            G_j = framed_value_grad_hess(p_j, o_ij, R_ij, X, exponent, g_own, h_own, grad_j, hess_j)
             new_merit, worst = residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale)
             # Armijo test on |r|^2; the last halving is taken anyway to keep moving
             if new_merit <= (1.0 - 1e-4 * alpha) * merit:
@@ -360,12 +401,14 @@ def pair_exponent(p_i, p_j, distance_min_blockiness):
 
 
 @njit(cache=True)
-def cold_start_newton(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
+def cold_start_newton(p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
     """Sphere start (sphere_midway_point) morphed over morph_steps shapes, then the true pair.
 
-    Returns (converged, iterations, lambda, G_i, G_j) of the final (true-shape) solve.
+    In element i's own frame, as midway_point_newton. Returns (converged, iterations,
+    lambda, G_i, G_j) of the final (true-shape) solve.
     """
-    lam = sphere_midway_point(o_i, r_i, o_j, r_j, X)
+    own_origin = work[ORIGIN_ROW]
+    lam = sphere_midway_point(own_origin, r_i, o_ij, r_j, X)
     total = 0
     m_i = morph[0]
     m_j = morph[1]
@@ -374,14 +417,14 @@ def cold_start_newton(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, scale, X, toleranc
         morph_params(p_i, r_i, t, m_i)
         morph_params(p_j, r_j, t, m_j)
         exponent = pair_exponent(m_i, m_j, distance_min_blockiness)
-        ok, its, lam_k, G_i, G_j = midway_point_newton(m_i, o_i, R_i, m_j, o_j, R_j, exponent, scale, X, lam, MORPH_TOLERANCE, MORPH_MAX_ITERATIONS, work, system)
+        ok, its, lam_k, G_i, G_j = midway_point_newton(m_i, m_j, o_ij, R_ij, exponent, scale, X, lam, MORPH_TOLERANCE, MORPH_MAX_ITERATIONS, work, system)
         total += its
         if lam_k == lam_k and X[0] == X[0] and X[1] == X[1] and X[2] == X[2]:
             lam = abs(lam_k)
         else:  # a stage blew up: restart the next one from the spheres
-            lam = sphere_midway_point(o_i, r_i, o_j, r_j, X)
+            lam = sphere_midway_point(own_origin, r_i, o_ij, r_j, X)
     exponent = pair_exponent(p_i, p_j, distance_min_blockiness)
-    ok, its, lam, G_i, G_j = midway_point_newton(p_i, o_i, R_i, p_j, o_j, R_j, exponent, scale, X, lam, tolerance, max_iterations, work, system)
+    ok, its, lam, G_i, G_j = midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system)
     return ok, total + its, lam, G_i, G_j
 
 
@@ -389,53 +432,97 @@ def cold_start_newton(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, scale, X, toleranc
 
 
 @njit(cache=True)
-def surface_distance(params, origin, rot, X0, n, direction, length_tolerance, grad):
-    """t with X0 + t n on the element's surface, by 1-D Newton on the gauge G = h^(1/n1) - 1.
+def own_gauge_step(G, slope, exponent, n1):
+    """First Newton step towards the surface on the element's own gauge g = h^(1/n1) - 1.
 
-    The seed's gamma/tau iteration (after Eq. 13) on G instead of F: G is convex, so from
-    t = 0 (G < 0, slope towards `direction` = +1 or -1) the first step lands beyond the
-    root and the rest converge monotonically. Returns (t, ok); ok is False if the slope
-    has the wrong sign or the iteration does not settle.
+    G is the shared-exponent value (G + 1 = h^(1/m), m = exponent) at X0 and slope its
+    derivative along the line; g + 1 = (G + 1)^(m/n1) and dg = (m/n1)(g + 1)/(G + 1) dG.
+    Returns -g / dg (the gauge is homogeneous of degree one, so this step is a distance).
+    """
+    ratio = exponent / n1
+    if ratio == 1.0:
+        return -G / slope
+    base = max(G + 1.0, DENSITY_FLOOR)
+    gauge = base**ratio
+    return -(gauge - 1.0) / (ratio * gauge / base * slope)
+
+
+@njit(cache=True)
+def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad):
+    """t with X0 + t n on the surface, by 1-D Newton on the own gauge g = h^(1/n1) - 1.
+
+    The seed's gamma/tau iteration (after Eq. 13) on g instead of F. The start t is the
+    first Newton step from X0 (own_gauge_step, from the midway data): g is convex, so it
+    lands beyond the root and the rest converge monotonically and quadratically. Stops
+    when the step, or the error predicted for the next iterate, K dt^2 with
+    K = |dt| / dt_prev^2 measured from the last two steps, is below length_tolerance
+    (saves the confirming evaluation; error in benchmarks/bench_narrow.py). Returns
+    (t, ok); ok is False if the iteration does not settle.
     """
     x0, y0, z0 = to_own_frame(origin, rot, X0)
     nx = rot[0, 0] * n[0] + rot[1, 0] * n[1] + rot[2, 0] * n[2]
     ny = rot[0, 1] * n[0] + rot[1, 1] * n[1] + rot[2, 1] * n[2]
     nz = rot[0, 2] * n[0] + rot[1, 2] * n[1] + rot[2, 2] * n[2]
     inv_n1 = 1.0 / params[6]
-    t = 0.0
+    previous = abs(t)
     for iteration in range(SURFACE_MAX_ITERATIONS):
         F = shape_function_grad(params, x0 + t * nx, y0 + t * ny, z0 + t * nz, grad)
         h = max(F + 1.0, DENSITY_FLOOR)
         root = h**inv_n1
         slope = inv_n1 * root / h * (grad[0] * nx + grad[1] * ny + grad[2] * nz)
-        if iteration == 0 and not slope * direction > 0.0:
-            return t, False
         if slope == 0.0:
             return t, False
         dt = -(root - 1.0) / slope
         t += dt
-        if abs(dt) <= length_tolerance:
-            return t, True
+        step = abs(dt)
+        if step <= length_tolerance or step * step * step <= length_tolerance * previous * previous:
+            return t, t == t
+        previous = step
     return t, False
 
 
 @njit(cache=True)
-def contact_from_midway(p_i, o_i, R_i, p_j, o_j, R_j, X0, grad_i, length_tolerance, normal, point, grad):
-    """Normal, overlap gamma - tau and midpoint contact point from the midway point X0.
+def contact_from_midway(p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work):
+    """Normal, overlap gamma - tau and midpoint contact point from a midway point X0
+    inside both elements (i's frame; G, grad at X0 from the Newton solve).
 
-    grad_i is (parallel to) grad F_i at X0. Returns (overlap, ok).
+    Returns (overlap, ok); ok is False when j's slope along n has the wrong sign (X0 is
+    not a solution of Eq. 12) or a surface iteration does not settle.
     """
     norm = math.sqrt(grad_i[0] ** 2 + grad_i[1] ** 2 + grad_i[2] ** 2)
     if not norm > 0.0:
         return 0.0, False
     for a in range(3):
         normal[a] = grad_i[a] / norm
-    gamma, ok_i = surface_distance(p_i, o_i, R_i, X0, normal, 1.0, length_tolerance, grad)
-    tau, ok_j = surface_distance(p_j, o_j, R_j, X0, normal, -1.0, length_tolerance, grad)
+    slope_j = grad_j[0] * normal[0] + grad_j[1] * normal[1] + grad_j[2] * normal[2]
+    if not slope_j < 0.0:
+        return 0.0, False
+    own_rot = work[IDENTITY_ROWS:IDENTITY_ROWS + 3]
+    gamma, ok_i = surface_distance(p_i, work[ORIGIN_ROW], own_rot, X0, normal, own_gauge_step(G_i, norm, exponent, p_i[6]), length_tolerance, work[0])
+    tau, ok_j = surface_distance(p_j, o_ij, R_ij, X0, normal, own_gauge_step(G_j, slope_j, exponent, p_j[6]), length_tolerance, work[0])
     half = 0.5 * (gamma + tau)
     for a in range(3):
         point[a] = X0[a] + half * normal[a]
     return gamma - tau, ok_i and ok_j
+
+
+@njit(cache=True)
+def separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal):
+    """Negative separation estimate at a converged midway point outside both elements.
+
+    The gap along n is gamma_dist + tau_dist; each is estimated by one Newton step on the
+    element's own gauge (own_gauge_step). The gauge is convex, so the step never passes
+    the surface: the estimate is a lower bound of the true gap along n, second-order
+    accurate as the gap closes (error measured in benchmarks/bench_narrow.py). No surface
+    iteration is run: most candidate pairs in a simulation do not touch. Writes the unit
+    normal grad G_i / |grad G_i|.
+    """
+    norm_i = math.sqrt(grad_i[0] ** 2 + grad_i[1] ** 2 + grad_i[2] ** 2)
+    norm_j = math.sqrt(grad_j[0] ** 2 + grad_j[1] ** 2 + grad_j[2] ** 2)
+    for a in range(3):
+        normal[a] = grad_i[a] / norm_i
+    # own_gauge_step returns -gap for a point outside, slope > 0 away from the element
+    return own_gauge_step(G_i, norm_i, exponent, p_i[6]) + own_gauge_step(G_j, norm_j, exponent, p_j[6])
 
 
 @njit(cache=True)
@@ -481,7 +568,11 @@ def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tol
     p: parameters (float64[8]), o/R: world origin and rotation, r: equal-volume radius.
     X, lam: warm-start midway point (world) and multiplier, used when warm is True; X
     receives the new midway point. normal and point (float64[3]) receive the results.
-    Returns (overlap, status, iterations, lambda); overlap < 0 estimates the separation.
+    Returns (overlap, status, iterations, lambda). overlap > 0: touching (gamma - tau,
+    point midway between the surface points). overlap <= 0: apart; a converged midway
+    point outside both gives separation_estimate (a lower bound of the gap along n) and
+    point = X0; the sphere fallback gives the equal-volume spheres' gap.
+    The solve runs in element i's own frame; X, normal and point are world.
     """
     if is_sphere(p_i) and is_sphere(p_j):
         overlap = sphere_contact(o_i, p_i[0], o_j, p_j[0], normal, point)
@@ -490,32 +581,59 @@ def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tol
     scale = min(r_i, r_j)
     length_tolerance = tolerance * scale
     grad_i = work[2]
-    surface_grad = work[0]
+    grad_j = work[6]
+    R_ij = work[RELATIVE_ROT_ROWS:RELATIVE_ROT_ROWS + 3]
+    o_ij = work[RELATIVE_ORIGIN_ROW]
+    X_own = work[X_OWN_ROW]
+    normal_own = work[NORMAL_OWN_ROW]
+    point_own = work[POINT_OWN_ROW]
+    relative_pose(o_i, R_i, o_j, R_j, o_ij, R_ij)
+    for a in range(3):
+        work[ORIGIN_ROW, a] = 0.0
+        for b in range(3):
+            work[IDENTITY_ROWS + a, b] = 1.0 if a == b else 0.0
+    exponent = pair_exponent(p_i, p_j, distance_min_blockiness)
     iterations = 0
     status = STATUS_CONVERGED
+    overlap = 0.0
     ok = False
     if warm:
-        exponent = pair_exponent(p_i, p_j, distance_min_blockiness)
-        ok, its, lam, G_i, G_j = midway_point_newton(p_i, o_i, R_i, p_j, o_j, R_j, exponent, scale, X, lam, tolerance, max_iterations, work, system)
+        x, y, z = to_own_frame(o_i, R_i, X)
+        X_own[0] = x
+        X_own[1] = y
+        X_own[2] = z
+        ok, its, lam, G_i, G_j = midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X_own, lam, tolerance, max_iterations, work, system)
         iterations += its
-        if ok:
-            overlap, ok = contact_from_midway(p_i, o_i, R_i, p_j, o_j, R_j, X, grad_i, length_tolerance, normal, point, surface_grad)
-            if ok:
-                return overlap, STATUS_CONVERGED, iterations, abs(lam)
-        status = STATUS_RETRY_CONVERGED
-    ok, its, lam, G_i, G_j = cold_start_newton(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
-    iterations += its
-    if ok:
-        overlap, ok = contact_from_midway(p_i, o_i, R_i, p_j, o_j, R_j, X, grad_i, length_tolerance, normal, point, surface_grad)
-        if ok:
-            return overlap, status, iterations, abs(lam)
-    if G_i < 0.0 and G_j < 0.0 and lam == lam:
-        overlap, ok = contact_from_midway(p_i, o_i, R_i, p_j, o_j, R_j, X, grad_i, length_tolerance, normal, point, surface_grad)
-        if ok and overlap > 0.0:
-            return overlap, STATUS_LAST_ITERATE, iterations, abs(lam)
-    overlap = sphere_contact(o_i, r_i, o_j, r_j, normal, point)
-    lam = sphere_midway_point(o_i, r_i, o_j, r_j, X)
-    return overlap, STATUS_SPHERE_FALLBACK, iterations, lam
+        if ok and G_i >= 0.0:
+            overlap = separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal_own)
+            point_own[:] = X_own
+        elif ok:
+            overlap, ok = contact_from_midway(p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
+        if not ok:
+            status = STATUS_RETRY_CONVERGED
+    if not ok:
+        converged, its, lam, G_i, G_j = cold_start_newton(p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X_own, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
+        iterations += its
+        if converged and G_i >= 0.0:
+            overlap = separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal_own)
+            point_own[:] = X_own
+            ok = True
+        elif converged:
+            overlap, ok = contact_from_midway(p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
+        elif G_i < 0.0 and G_j < 0.0 and lam == lam:
+            # not converged, but inside both: the last iterate still gives a contact
+            overlap, ok = contact_from_midway(p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
+            ok = ok and overlap > 0.0
+            status = STATUS_LAST_ITERATE
+    if not ok:
+        overlap = sphere_contact(o_i, r_i, o_j, r_j, normal, point)
+        lam = sphere_midway_point(o_i, r_i, o_j, r_j, X)
+        return overlap, STATUS_SPHERE_FALLBACK, iterations, lam
+    to_parent_frame(o_i, R_i, X_own, X)
+    to_parent_frame(o_i, R_i, point_own, point)
+    for a in range(3):
+        normal[a] = R_i[a, 0] * normal_own[0] + R_i[a, 1] * normal_own[1] + R_i[a, 2] * normal_own[2]
+    return overlap, status, iterations, abs(lam)
 
 
 # ---------------------------------------------------------------------- the sweep

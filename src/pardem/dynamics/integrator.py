@@ -148,3 +148,23 @@ def own_quaternion(principal_quat, shape_principal_quat, out):
 def principal_quaternion(own_quat, shape_principal_quat, out):
     """Principal-frame orientation q_p = q (x) q_a from the own-frame one."""
     quat_multiply(own_quat, shape_principal_quat, out)
+
+
+@njit(cache=True)
+def predict_velocities(quaternion, velocity, angular_momentum, force, torque, inv_mass,
+                       inv_inertia, gravity, dt_half, velocity_out, angular_velocity_out):
+    """End-of-step velocities v(t+dt) ~ v(t+dt/2) + dt/2 a(t) and the matching world
+    angular velocities, from the forces of the previous evaluation.
+
+    The contact laws are evaluated at x(t+dt), where velocity Verlet only knows the
+    half-step velocity; a velocity-dependent force (Hertz damping, Eqs. 15 and 17) fed
+    with it is first-order accurate in dt. The prediction makes it second order
+    (restitution error at t_c/50, e = 0.1: see benchmarks/bench_timestep.py)."""
+    momentum = np.empty(3)
+    for b in range(velocity.shape[0]):
+        scale = dt_half if inv_mass[b] != 0.0 else 0.0
+        for k in range(3):
+            velocity_out[b, k] = velocity[b, k] + scale * (force[b, k] * inv_mass[b] + gravity[k])
+            momentum[k] = angular_momentum[b, k] + scale * torque[b, k]
+        angular_velocity_from_momentum(quaternion[b], momentum, inv_inertia[b],
+                                       angular_velocity_out[b])

@@ -1,0 +1,5 @@
+"""Makes the shared scene builders in tests/validation importable from runs/validation."""
+import pathlib
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tests" / "validation"))

@@ -1,0 +1,32 @@
+"""Issue 4, item 6: an ellipsoid and cube-like superquadrics (n = 4, 6) dropped flat onto
+a rigid floor with damping and friction come to rest without drift, at the height
+c - delta_s, delta_s the static Hertz overlap of the support point:
+m g = 4/3 E* sqrt(R_eq) delta_s^(3/2), E* = E / (1 - nu^2) (rigid floor), R_eq the
+equal-volume radius (the code's R* for an element on a wall).
+
+Tolerance: at rest the contact force balances m g exactly (v = 0: no damping force), so
+the height is exact up to the residual motion; if all residual kinetic energy K were a
+vertical oscillation its amplitude would be A = sqrt(2 K / m) / omega,
+omega^2 = k / m, k = dF/ddelta = 2 E* sqrt(R_eq delta_s). We allow 1e-3 delta_s + A."""
+import pytest
+
+from resting import drop
+
+
+@pytest.mark.parametrize("semi_axes, blockiness", [
+    ((3e-3, 2.5e-3, 1.5e-3), (2.0, 2.0)),   # ellipsoid, shortest axis vertical
+    ((2e-3, 2e-3, 2e-3), (4.0, 4.0)),       # cube-like
+    pytest.param((2.5e-3, 2e-3, 1.5e-3), (6.0, 6.0), marks=pytest.mark.xfail(
+        strict=True, reason="n = 6 flat face on one support point: residual rocking grows "
+        "(K/(m g c) 1e-10 at 0.06 s -> 1.5e-9 at 0.1 s) and the box drifts 0.5 % of c; the "
+        "restoring torque ~ tilt^(1/(n-1)) is infinitely stiff at zero tilt")),
+])
+def test_flat_drop_comes_to_rest(semi_axes, blockiness):
+    r = drop(semi_axes, blockiness, drop_gap=3e-4, t_end=0.06)
+    c, delta = r["c"], r["delta"]
+    assert r["kinetic_ratio"] < 1e-12                   # K / (m g c)
+    assert abs((c - r["height"]) - delta) < 1e-3 * delta + r["amplitude"]
+    assert r["drift"] < 1e-4 * c      # horizontal drift (n = 4: 2.9e-5 c, roundoff-seeded)
+    assert r["tilt"] < 1e-4                               # degrees
+    assert r["sim"].stats.wall_contacts == 1
+    assert r["sim"].stats.total_solver_failures == 0
