@@ -53,6 +53,8 @@ class PrincipalElementTable:
     elem_box_hi: np.ndarray
     shape_elem_start: np.ndarray
     shape_bound_radius: np.ndarray
+    elem_reach: np.ndarray  # farthest surface point of the element from the body's centre
+
 
     @classmethod
     def from_table(cls, table: ShapeTable) -> PrincipalElementTable:
@@ -71,7 +73,8 @@ class PrincipalElementTable:
                    np.ascontiguousarray(table.elem_box_lo),
                    np.ascontiguousarray(table.elem_box_hi),
                    np.ascontiguousarray(table.shape_elem_start),
-                   np.ascontiguousarray(table.shape_bound_radius))
+                   np.ascontiguousarray(table.shape_bound_radius),
+                   np.linalg.norm(table.elem_offset, axis=1) + table.elem_bound_radius)
 
 
 def _matrix(q: np.ndarray) -> np.ndarray:
@@ -115,6 +118,8 @@ class Simulation:
         self.morph_steps = int(DEFAULT_MORPH_STEPS)
         self.distance_min_blockiness = float(DEFAULT_DISTANCE_MIN_BLOCKINESS)
         self.gravity = np.asarray(scene.simulation.gravity, dtype=np.float64)
+        # skip pairs proven apart (forces.sweep); exact up to the solver tolerance
+        self.separation_budget = True
         self.stats = StepStatistics()
         self.pair_history = ContactHistory.empty()
         self.wall_history = ContactHistory.empty()
@@ -281,7 +286,8 @@ class Simulation:
         pair_stats[:] = new_stats()
         self._pair_sweep(self.pairs, b.position, b.quaternion, v, w,
                          b.mass, b.material, e.elem_params, e.elem_offset, e.elem_quat,
-                         e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, self.pair_e_star,
+                         e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, e.elem_reach,
+                         self.separation_budget, self.pair_e_star,
                          self.pair_interaction, self.pair_history.floats,
                          self.pair_history.ints, self.tolerance, self.max_iterations,
                          self.morph_steps, self.distance_min_blockiness, self.dt,

@@ -11,6 +11,9 @@ Float columns (P, N_FLOAT):
     3-5  MIDWAY       warm-start midway point X0 in body i's own frame, relative to
                       its centre of mass (survives migration)
     6    LAMBDA       warm-start Newton multiplier lambda
+    7    GAP          separation budget: a proven lower bound of the pair's distance,
+                      reduced each step by the fastest the gap can close; while it
+                      stays positive the pair is skipped (forces.sweep)
 Int columns (P, N_INT):
     0    AXIS         cached OBB separating axis (obb.NO_AXIS = -1: none)
     1    WARM_VALID   1 when MIDWAY and LAMBDA hold a converged solution
@@ -30,7 +33,8 @@ from pardem.contact.obb import NO_AXIS
 TANGENTIAL = slice(0, 3)
 MIDWAY = slice(3, 6)
 LAMBDA = 6
-N_FLOAT = 7
+GAP = 7
+N_FLOAT = 8
 
 AXIS = 0
 WARM_VALID = 1

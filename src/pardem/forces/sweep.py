@@ -17,13 +17,14 @@ evaluates it (forces.pair does the same for one contact).
 import numpy as np
 from numba import njit
 
-from pardem.contact.history import AXIS, LAMBDA, TOUCHING, WARM_VALID
+from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
                                    element_pose, solve_element_pair, to_own_frame)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.contact.walls import element_wall_contact
 from pardem.forces.normal import hertz_elastic_force
 from pardem.forces.pair import _pair_force
+from pardem.shapes.kernels import support_point
 from pardem.shapes.quaternion import quat_to_matrix
 
 # Per-sweep statistics, returned as float64[N_STATS].
@@ -37,7 +38,50 @@ STAT_WORST_J = 6           # row of body j (or wall index for walls)
 STAT_ELASTIC_ENERGY = 7    # sum of the Hertz potentials 8/15 E* sqrt(R*) delta^(5/2)
 STAT_FAILED_I = 8          # rows of the first pair whose solve failed (-1 none)
 STAT_FAILED_J = 9
-N_STATS = 10
+# The closing-speed bound uses the step's end velocities; this factor covers their change
+# within the step, so a skipped pair can never have started to touch.
+GAP_SAFETY = 1.5
+STAT_SKIPPED = 10          # pairs skipped on their separation budget
+N_STATS = 11
+
+
+@njit(cache=True)
+def separation_lower_bound(params_i, origin_i, rot_i, params_j, origin_j, rot_j, ux, uy, uz,
+                           own):
+    """A proven lower bound of the distance between two convex elements: the gap between
+    their projections on the unit direction u (support functions, kernels.support_point);
+    <= 0 when the projections overlap (no conclusion)."""
+    # farthest point of i along +u and of j along -u, in world coordinates
+    support_point(params_i, rot_i[0, 0] * ux + rot_i[1, 0] * uy + rot_i[2, 0] * uz,
+                  rot_i[0, 1] * ux + rot_i[1, 1] * uy + rot_i[2, 1] * uz,
+                  rot_i[0, 2] * ux + rot_i[1, 2] * uy + rot_i[2, 2] * uz, own)
+    reach_i = 0.0
+    for d, u in enumerate((ux, uy, uz)):
+        reach_i += u * (origin_i[d] + rot_i[d, 0] * own[0] + rot_i[d, 1] * own[1]
+                        + rot_i[d, 2] * own[2])
+    support_point(params_j, -(rot_j[0, 0] * ux + rot_j[1, 0] * uy + rot_j[2, 0] * uz),
+                  -(rot_j[0, 1] * ux + rot_j[1, 1] * uy + rot_j[2, 1] * uz),
+                  -(rot_j[0, 2] * ux + rot_j[1, 2] * uy + rot_j[2, 2] * uz), own)
+    reach_j = 0.0
+    for d, u in enumerate((ux, uy, uz)):
+        reach_j += u * (origin_j[d] + rot_j[d, 0] * own[0] + rot_j[d, 1] * own[1]
+                        + rot_j[d, 2] * own[2])
+    return reach_j - reach_i
+
+
+@njit(cache=True, inline="always")
+def _closing_speed_bound(velocity, angular_velocity, bi, bj, reach_i, reach_j):
+    """The fastest two elements can approach: |v_i - v_j| + |w_i| reach_i + |w_j| reach_j
+    (reach: the element's farthest surface point from its body's centre of mass)."""
+    dv = 0.0
+    wi = 0.0
+    wj = 0.0
+    for d in range(3):
+        diff = velocity[bi, d] - velocity[bj, d]
+        dv += diff * diff
+        wi += angular_velocity[bi, d] * angular_velocity[bi, d]
+        wj += angular_velocity[bj, d] * angular_velocity[bj, d]
+    return np.sqrt(dv) + np.sqrt(wi) * reach_i + np.sqrt(wj) * reach_j
 
 
 def new_stats() -> np.ndarray:
@@ -57,7 +101,7 @@ def _clear_tangential(history_floats, k):
 @njit(cache=True, inline="always")
 def _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_quat, elem_equal_radius,
-                elem_box_lo, elem_box_hi, pair_e_star, pair_interaction, history_floats,
+                elem_box_lo, elem_box_hi, elem_reach, use_gap, pair_e_star, pair_interaction, history_floats,
                 history_ints, tolerance, max_iterations, morph_steps,
                 distance_min_blockiness, dt, clip_attraction, force, torque, stats,
                 with_tangential, with_rolling):
@@ -84,8 +128,17 @@ def _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_ma
     force_i = np.zeros(3)
     torque_i = np.zeros(3)
     torque_j = np.zeros(3)
+    own = np.zeros(3)
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
+        if use_gap and history_floats[k, GAP] > 0.0:
+            # still provably apart: no geometry this step (an exact skip, not a guess)
+            history_floats[k, GAP] -= GAP_SAFETY * dt * _closing_speed_bound(
+                velocity, angular_velocity, bi, bj, elem_reach[ei], elem_reach[ej])
+            if history_floats[k, GAP] > 0.0:
+                stats[STAT_SKIPPED] += 1.0
+                continue
+            history_floats[k, GAP] = 0.0
         quat_to_matrix(quaternion[bi], body_rot_i)
         quat_to_matrix(quaternion[bj], body_rot_j)
         quat_to_matrix(elem_quat[ei], elem_rot)
@@ -102,6 +155,14 @@ def _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_ma
         if axis != NO_AXIS:
             history_ints[k, TOUCHING] = 0
             _clear_tangential(history_floats, k)
+            for d in range(3):
+                centre_gap[d] = origin_j[d] - origin_i[d]
+            length = np.sqrt(centre_gap[0] ** 2 + centre_gap[1] ** 2 + centre_gap[2] ** 2)
+            if length > 0.0:
+                history_floats[k, GAP] = max(0.0, separation_lower_bound(
+                    elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
+                    centre_gap[0] / length, centre_gap[1] / length, centre_gap[2] / length,
+                    own))
             continue
         warm = history_ints[k, WARM_VALID] != 0
         if warm:
@@ -132,6 +193,9 @@ def _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_ma
         if overlap <= 0.0:
             history_ints[k, TOUCHING] = 0
             _clear_tangential(history_floats, k)
+            history_floats[k, GAP] = max(0.0, separation_lower_bound(
+                elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
+                normal[0], normal[1], normal[2], own))
             continue
         history_ints[k, TOUCHING] = 1
         r_i = elem_equal_radius[ei]
@@ -214,13 +278,13 @@ def _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, bo
 def pair_sweep_normal(
         pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats):
     """Element pairs, normal force only (Eqs. 14-15)."""
     _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats, False, False)
 
@@ -229,13 +293,13 @@ def pair_sweep_normal(
 def pair_sweep_friction(
         pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats):
     """Element pairs, normal and tangential forces (Eqs. 14-17)."""
     _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats, True, False)
 
@@ -244,13 +308,13 @@ def pair_sweep_friction(
 def pair_sweep_rolling(
         pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats):
     """Element pairs, normal force and rolling resistance (Eqs. 14, 15, 18)."""
     _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats, False, True)
 
@@ -259,13 +323,13 @@ def pair_sweep_rolling(
 def pair_sweep_full(
         pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats):
     """Element pairs, all terms (Eqs. 14-18)."""
     _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats, True, True)
 

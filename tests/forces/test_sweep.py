@@ -1,0 +1,84 @@
+"""The fused contact sweep's separation budget (forces.sweep): an exact skip."""
+import numpy as np
+import pytest
+
+from pardem.forces.sweep import separation_lower_bound
+from pardem.scene import parse_scene
+from pardem.shapes.kernels import shape_function
+from pardem.shapes.quaternion import quaternion_to_matrix
+from pardem.simulation import Simulation
+
+
+def _surface_samples(params, origin, rot, count, rng):
+    """World points on the element surface (radial bisection on F along random rays)."""
+    directions = rng.standard_normal((count, 3))
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    points = np.empty((count, 3))
+    for k, d in enumerate(directions):
+        lo, hi = 0.0, 10.0 * max(params[:6])
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if shape_function(params, *(mid * d)) < 0.0:
+                lo = mid
+            else:
+                hi = mid
+        points[k] = origin + rot @ (lo * d)
+    return points
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_support_gap_never_exceeds_the_true_distance(seed):
+    rng = np.random.default_rng(seed)
+    n1, n2 = rng.uniform(2, 8, size=2)
+    p_i = np.array([1.0, 1.0, 0.7, 0.7, 1.5, 1.5, n1, n2])
+    p_j = np.array([0.8, 1.2, 1.0, 0.6, 0.9, 0.9, n2, n1])
+    rot_i = quaternion_to_matrix(rng.standard_normal(4))
+    rot_j = quaternion_to_matrix(rng.standard_normal(4))
+    origin_i = np.zeros(3)
+    direction = rng.standard_normal(3)
+    direction /= np.linalg.norm(direction)
+    origin_j = direction * rng.uniform(3.2, 5.0)
+    own = np.zeros(3)
+    bound = separation_lower_bound(p_i, origin_i, rot_i, p_j, origin_j, rot_j, *direction, own)
+    a = _surface_samples(p_i, origin_i, rot_i, 1500, rng)
+    b = _surface_samples(p_j, origin_j, rot_j, 1500, rng)
+    sampled = np.min(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2))
+    assert bound <= sampled
+    # and it is a useful bound: well above zero for these well-separated pairs
+    assert bound > 0.0 or sampled < 0.5
+
+
+SETTLING = """
+[simulation]
+dt = 1e-5
+steps = 1
+gravity = [0.0, 0.0, -9.81]
+[shapes.grain]
+kind = "superquadric"
+semi_axes = [1.0, 1.0, 1.5]
+blockiness = [4.0, 4.0]
+equal_volume_diameter = 0.005
+[[insert]]
+shape = "grain"
+count = 60
+region = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.04]]
+seed = 3
+[container]
+box = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.05]]
+"""
+
+
+def test_skipping_separated_pairs_does_not_change_the_trajectory():
+    runs = []
+    for budget in (True, False):
+        sim = Simulation(parse_scene(SETTLING))
+        sim.separation_budget = budget
+        sim.step(4000)
+        runs.append((sim.bodies.position.copy(), sim.stats.contacts, sim.stats.wall_contacts))
+    (with_skip, contacts, walls), (without, contacts_ref, walls_ref) = runs
+    assert contacts_ref > 10 and walls_ref >= 5  # the bed is in contact, not free fall
+    assert (contacts, walls) == (contacts_ref, walls_ref)
+    # only the warm starts of skipped pairs differ, by round-off; later the bed's chaos
+    # amplifies such differences (1e-17 m at 2,500 steps, 3e-15 m at 4,000, 5e-10 m at
+    # 5,700), as it would any round-off, so compare before that
+    assert np.max(np.abs(with_skip - without)) < 1e-9 * 0.005
