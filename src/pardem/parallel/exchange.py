@@ -1,0 +1,362 @@
+"""Migration and ghost exchange between slabs (design.md "One step", "Ghosts").
+
+Per-body data is a dict name -> array with leading dimension N (any dtype, any trailing
+shape); every rank passes the same names, dtypes and trailing shapes. A body travels as
+one row of bytes holding all its arrays, so a migration or a full ghost exchange is one
+Alltoallv of rows, whatever the dtypes. The per-step ghost refresh sends one packed
+float64 block through buffers allocated once per plan.
+
+Every rank makes every collective in the same order; an error found on one rank is
+agreed on before anyone raises, so all ranks raise together.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from mpi4py import MPI
+from numba import njit
+
+from pardem.contact.broad import ELEMENT_BITS
+from pardem.contact.history import ContactHistory
+from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
+
+# The pose and velocity state a ghost needs between rebuilds (bodies.py names).
+REFRESH_NAMES = ("position", "quaternion", "velocity", "angular_momentum")
+
+
+# ---------------------------------------------------------------- rows of bytes
+
+@dataclass(frozen=True)
+class _Field:
+    name: str
+    dtype: np.dtype
+    trailing: tuple[int, ...]
+    offset: int   # first byte of this field in a row
+    width: int    # bytes of this field in a row
+
+
+def _row_layout(arrays: dict[str, np.ndarray]) -> tuple[list[_Field], int]:
+    """Byte layout of one row, fields in name order (the same on every rank)."""
+    fields = []
+    offset = 0
+    for name in sorted(arrays):
+        array = arrays[name]
+        width = int(np.prod(array.shape[1:], dtype=np.int64)) * array.dtype.itemsize
+        fields.append(_Field(name, array.dtype, tuple(array.shape[1:]), offset, width))
+        offset += width
+    return fields, offset
+
+
+def _pack_rows(arrays: dict[str, np.ndarray], rows: np.ndarray, fields: list[_Field],
+               row_bytes: int) -> np.ndarray:
+    packed = np.empty((rows.size, row_bytes), dtype=np.uint8)
+    for f in fields:
+        if f.width == 0:
+            continue
+        selected = np.ascontiguousarray(arrays[f.name][rows])
+        packed[:, f.offset:f.offset + f.width] = selected.reshape(
+            rows.size, f.width // f.dtype.itemsize).view(np.uint8)
+    return packed
+
+
+def _unpack_rows(packed: np.ndarray, fields: list[_Field]) -> dict[str, np.ndarray]:
+    count = packed.shape[0]
+    out = {}
+    for f in fields:
+        raw = np.ascontiguousarray(packed[:, f.offset:f.offset + f.width])
+        out[f.name] = raw.view(f.dtype).reshape((count,) + f.trailing)
+    return out
+
+
+def _displacements(counts: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+
+
+def _alltoallv_rows(comm: MPI.Comm, packed: np.ndarray, send_counts: np.ndarray,
+                    recv_counts: np.ndarray) -> np.ndarray:
+    """Send rows packed[...] grouped by destination; counts are in rows."""
+    row_bytes = packed.shape[1]
+    received = np.empty((int(recv_counts.sum()), row_bytes), dtype=np.uint8)
+    # A contiguous row type keeps counts in rows, so no int32 overflow in byte counts.
+    row_type = MPI.BYTE.Create_contiguous(row_bytes).Commit()
+    try:
+        comm.Alltoallv([packed, (send_counts.tolist(), _displacements(send_counts).tolist()),
+                        row_type],
+                       [received, (recv_counts.tolist(), _displacements(recv_counts).tolist()),
+                        row_type])
+    finally:
+        row_type.Free()
+    return received
+
+
+def _history_arrays(history: ContactHistory) -> dict[str, np.ndarray]:
+    return {"keys": history.keys, "floats": history.floats, "ints": history.ints}
+
+
+def _history_from(arrays: dict[str, np.ndarray]) -> ContactHistory:
+    return ContactHistory(np.ascontiguousarray(arrays["keys"]),
+                          np.ascontiguousarray(arrays["floats"]),
+                          np.ascontiguousarray(arrays["ints"]))
+
+
+# ---------------------------------------------------------------- migration
+
+@dataclass
+class Migration:
+    """The owned state after a migration, rows sorted by global id."""
+
+    arrays: dict[str, np.ndarray]
+    pair_history: ContactHistory
+    wall_history: ContactHistory
+    bodies_sent: int      # bodies that left this rank
+    bytes_sent: int       # bytes of bodies and history rows this rank sent
+
+
+def _destinations(body_ids: np.ndarray, moving_ids_sorted: np.ndarray,
+                  moving_dest_sorted: np.ndarray) -> np.ndarray:
+    """New owner of each body id if it is moving, else -1."""
+    if moving_ids_sorted.size == 0:
+        return np.full(body_ids.shape, -1, dtype=np.int64)
+    where = np.minimum(np.searchsorted(moving_ids_sorted, body_ids), moving_ids_sorted.size - 1)
+    return np.where(moving_ids_sorted[where] == body_ids, moving_dest_sorted[where], -1)
+
+
+def _history_routes(history: ContactHistory, body_sides: int, moving_ids_sorted: np.ndarray,
+                    moving_dest_sorted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, destination) of every history row that involves a moving body, grouped
+    by destination. A row goes to the new owner of each moving body in it: both ranks
+    of a pair across a boundary evaluate it, so both need its history."""
+    rows, dests = [], []
+    first_dest = _destinations(history.keys[:, 0] >> ELEMENT_BITS, moving_ids_sorted,
+                               moving_dest_sorted)
+    rows.append(np.flatnonzero(first_dest >= 0))
+    dests.append(first_dest[rows[0]])
+    if body_sides == 2:
+        second_dest = _destinations(history.keys[:, 1] >> ELEMENT_BITS, moving_ids_sorted,
+                                    moving_dest_sorted)
+        extra = np.flatnonzero((second_dest >= 0) & (second_dest != first_dest))
+        rows.append(extra)
+        dests.append(second_dest[extra])
+    all_rows = np.concatenate(rows)
+    all_dests = np.concatenate(dests)
+    order = np.argsort(all_dests, kind="stable")
+    return all_rows[order], all_dests[order]
+
+
+def _kept_history(history: ContactHistory, body_sides: int,
+                  owned_ids_sorted: np.ndarray) -> ContactHistory:
+    """Rows that still involve a body this rank owns after the migration."""
+    keep = np.isin(history.keys[:, 0] >> ELEMENT_BITS, owned_ids_sorted)
+    if body_sides == 2:
+        keep |= np.isin(history.keys[:, 1] >> ELEMENT_BITS, owned_ids_sorted)
+    return ContactHistory(history.keys[keep], history.floats[keep], history.ints[keep])
+
+
+def _raise_if_outside(comm: MPI.Comm, decomposition: SlabDecomposition, ids: np.ndarray,
+                      outside: np.ndarray) -> None:
+    """Collective: every rank raises OutsideDomainError naming all lost bodies."""
+    local = np.array([np.count_nonzero(outside)], dtype=np.int64)
+    total = np.zeros(1, dtype=np.int64)
+    comm.Allreduce(local, total)
+    if total[0] == 0:
+        return
+    # Error path only: a pickled gather of the few lost ids is fine here.
+    lost = np.sort(np.concatenate(comm.allgather(ids[outside])).astype(np.int64))
+    raise OutsideDomainError(lost, decomposition.axis, decomposition.lo, decomposition.hi)
+
+
+def migrate(comm: MPI.Comm, decomposition: SlabDecomposition,
+            arrays: dict[str, np.ndarray], pair_history: ContactHistory,
+            wall_history: ContactHistory | None = None) -> Migration:
+    """Send every owned body whose centre left this rank's slab to its new owner.
+
+    arrays must hold "id" (int64) and "position" (N, 3) and only owned rows. A body
+    carries all its arrays; pair-history rows go to the new owner of each moving body in
+    them (keys [id_i << 20 | e_i, id_j << 20 | e_j]), wall-history rows (keys
+    [id << 20 | e, wall]) with their body. Afterwards a rank keeps the history rows
+    that involve one of its owned bodies. Raises OutsideDomainError on every rank when
+    a centre is outside the domain on any rank (the caller: RunError, exit 1).
+    """
+    if wall_history is None:
+        wall_history = ContactHistory.empty()
+    ranks, me = comm.size, comm.rank
+    if decomposition.ranks != ranks:
+        raise ValueError(f"{decomposition.ranks} slabs for {ranks} ranks")
+    ids = np.asarray(arrays["id"], dtype=np.int64)
+    owner = decomposition.slab_index(arrays["position"][:, decomposition.axis])
+    _raise_if_outside(comm, decomposition, ids, owner < 0)
+
+    moving = np.flatnonzero(owner != me)
+    moving = moving[np.argsort(owner[moving], kind="stable")]
+    staying = np.flatnonzero(owner == me)
+    by_id = np.argsort(ids[moving])
+    moving_ids_sorted = ids[moving][by_id]
+    moving_dest_sorted = owner[moving][by_id]
+
+    pair_rows, pair_dest = _history_routes(pair_history, 2, moving_ids_sorted,
+                                           moving_dest_sorted)
+    wall_rows, wall_dest = _history_routes(wall_history, 1, moving_ids_sorted,
+                                           moving_dest_sorted)
+    body_fields, body_bytes = _row_layout(arrays)
+    history_fields, history_bytes = _row_layout(_history_arrays(pair_history))
+
+    send_counts = np.zeros((ranks, 4), dtype=np.int64)
+    send_counts[:, 0] = np.bincount(owner[moving], minlength=ranks)
+    send_counts[:, 1] = np.bincount(pair_dest, minlength=ranks)
+    send_counts[:, 2] = np.bincount(wall_dest, minlength=ranks)
+    send_counts[:, 3] = body_bytes
+    recv_counts = np.zeros_like(send_counts)
+    comm.Alltoall(send_counts, recv_counts)
+    # Every rank sees every rank's row size, so all agree on a mismatch.
+    if np.any(recv_counts[:, 3] != recv_counts[0, 3]):
+        raise ValueError("ranks pass per-body arrays of different names, dtypes or shapes: "
+                         f"row sizes {recv_counts[:, 3].tolist()} bytes")
+
+    received = _unpack_rows(
+        _alltoallv_rows(comm, _pack_rows(arrays, moving, body_fields, body_bytes),
+                        send_counts[:, 0], recv_counts[:, 0]), body_fields)
+    merged_ids = np.concatenate([ids[staying], received["id"]])
+    order = np.argsort(merged_ids, kind="stable")
+    new_arrays = {name: np.ascontiguousarray(
+        np.concatenate([arrays[name][staying], received[name]])[order])
+        for name in arrays}
+    owned_ids_sorted = merged_ids[order]
+
+    histories = []
+    for history, rows, column, sides in ((pair_history, pair_rows, 1, 2),
+                                         (wall_history, wall_rows, 2, 1)):
+        packed = _pack_rows(_history_arrays(history), rows, history_fields, history_bytes)
+        arrived = _history_from(_unpack_rows(
+            _alltoallv_rows(comm, packed, send_counts[:, column], recv_counts[:, column]),
+            history_fields))
+        histories.append(_kept_history(history, sides, owned_ids_sorted).unpack(arrived))
+
+    bytes_sent = moving.size * body_bytes + (pair_rows.size + wall_rows.size) * history_bytes
+    return Migration(new_arrays, histories[0], histories[1], int(moving.size), int(bytes_sent))
+
+
+# ---------------------------------------------------------------- ghosts
+
+@dataclass
+class GhostPlan:
+    """Which owned rows go to which rank as ghosts; reused until the next rebuild.
+
+    Ghost rows follow the owned rows, grouped by source rank and, within a source, in
+    its owned-row order (by id after a migration).
+    """
+
+    comm: MPI.Comm
+    n_owned: int
+    send_rows: np.ndarray      # (S,) owned rows, grouped by destination rank
+    send_counts: np.ndarray    # (K,) rows to each rank
+    recv_counts: np.ndarray    # (K,) ghost rows from each rank
+    refresh_names: tuple[str, ...] = ()
+    refresh_columns: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=np.int64))
+    send_buffer: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
+    recv_buffer: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
+    full_row_bytes: int = 0
+
+    @property
+    def n_ghost(self) -> int:
+        return int(self.recv_counts.sum())
+
+    @property
+    def refresh_bytes_sent(self) -> int:
+        return int(self.send_buffer.nbytes)
+
+    @property
+    def full_bytes_sent(self) -> int:
+        return int(self.send_rows.size * self.full_row_bytes)
+
+
+def ghost_destinations(decomposition: SlabDecomposition, rank: int, coordinate: np.ndarray,
+                       bound_radius: np.ndarray, halo: float) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, destination rank) of every body of `rank` whose bounding sphere comes
+    within `halo` of another slab: bounds[s] - halo - r <= x <= bounds[s+1] + halo + r.
+    The slabs that qualify are contiguous, so each body has a range [first, last]."""
+    bounds = decomposition.bounds
+    reach = halo + np.asarray(bound_radius, dtype=np.float64)
+    x = np.asarray(coordinate, dtype=np.float64)
+    first = np.searchsorted(bounds[1:], x - reach, side="left").astype(np.int64)
+    last = np.searchsorted(bounds[:-1], x + reach, side="right").astype(np.int64) - 1
+    first = np.minimum(first, decomposition.ranks - 1)
+    counts = np.maximum(last - first + 1, 0)
+    rows = np.repeat(np.arange(x.size, dtype=np.int64), counts)
+    starts = np.cumsum(counts) - counts
+    dest = np.repeat(first, counts) + (np.arange(rows.size, dtype=np.int64)
+                                       - np.repeat(starts, counts))
+    other = dest != rank
+    rows, dest = rows[other], dest[other]
+    order = np.argsort(dest, kind="stable")
+    return rows[order], dest[order]
+
+
+def ghost_plan(comm: MPI.Comm, decomposition: SlabDecomposition, position: np.ndarray,
+               bound_radius: np.ndarray, halo: float) -> GhostPlan:
+    """Plan the ghost layer from the owned bodies' positions (N, 3) and bounding radii."""
+    if decomposition.ranks != comm.size:
+        raise ValueError(f"{decomposition.ranks} slabs for {comm.size} ranks")
+    rows, dest = ghost_destinations(decomposition, comm.rank,
+                                    position[:, decomposition.axis], bound_radius, halo)
+    send_counts = np.bincount(dest, minlength=comm.size).astype(np.int64)
+    recv_counts = np.zeros_like(send_counts)
+    comm.Alltoall(send_counts, recv_counts)
+    return GhostPlan(comm, int(position.shape[0]), rows, send_counts, recv_counts)
+
+
+def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
+                    refresh_names: tuple[str, ...] = REFRESH_NAMES) -> dict[str, np.ndarray]:
+    """Owned arrays (n_owned rows) -> the same arrays with the ghosts' full rows after
+    the owned rows; also sizes the plan's refresh buffers for `refresh_names` (float64)."""
+    fields, row_bytes = _row_layout(arrays)
+    received = _unpack_rows(_alltoallv_rows(plan.comm, _pack_rows(arrays, plan.send_rows,
+                                                                  fields, row_bytes),
+                                            plan.send_counts, plan.recv_counts), fields)
+    with_ghosts = {name: np.ascontiguousarray(np.concatenate([arrays[name], received[name]]))
+                   for name in arrays}
+    widths = []
+    for name in refresh_names:
+        if with_ghosts[name].dtype != np.float64:
+            raise ValueError(f"refreshed array {name!r} must be float64")
+        widths.append(int(np.prod(with_ghosts[name].shape[1:], dtype=np.int64)))
+    plan.refresh_names = tuple(refresh_names)
+    plan.refresh_columns = np.concatenate([[0], np.cumsum(widths)]).astype(np.int64)
+    total_width = int(plan.refresh_columns[-1])
+    plan.send_buffer = np.empty((plan.send_rows.size, total_width))
+    plan.recv_buffer = np.empty((plan.n_ghost, total_width))
+    plan.full_row_bytes = row_bytes
+    return with_ghosts
+
+
+@njit(cache=True)
+def _gather_columns(source: np.ndarray, rows: np.ndarray, out: np.ndarray,
+                    column: int) -> None:
+    """out[k, column:column + w] = source[rows[k]] without a temporary."""
+    width = source.shape[1]
+    for k in range(rows.size):
+        for c in range(width):
+            out[k, column + c] = source[rows[k], c]
+
+
+def refresh_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray]) -> None:
+    """Overwrite the ghost rows of plan.refresh_names in place with the owners' current
+    values: one Alltoallv of the packed float64 block, into buffers made once per plan."""
+    n_total = plan.n_owned + plan.n_ghost
+    widths = np.diff(plan.refresh_columns)
+    for k, name in enumerate(plan.refresh_names):
+        source = arrays[name].reshape(n_total, int(widths[k]))
+        _gather_columns(source, plan.send_rows, plan.send_buffer, int(plan.refresh_columns[k]))
+    width = plan.send_buffer.shape[1]
+    send_counts = plan.send_counts * width
+    recv_counts = plan.recv_counts * width
+    plan.comm.Alltoallv(
+        [plan.send_buffer, (send_counts.tolist(), _displacements(send_counts).tolist()),
+         MPI.DOUBLE],
+        [plan.recv_buffer, (recv_counts.tolist(), _displacements(recv_counts).tolist()),
+         MPI.DOUBLE])
+    for k, name in enumerate(plan.refresh_names):
+        lo, hi = plan.refresh_columns[k], plan.refresh_columns[k + 1]
+        target = arrays[name].view()
+        target.shape = (n_total, int(widths[k]))  # raises rather than write into a copy
+        target[plan.n_owned:] = plan.recv_buffer[:, lo:hi]

@@ -1,0 +1,66 @@
+"""Slab decomposition: ownership, the outside-the-domain error, the width rule (serial)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
+
+
+def test_equal_slabs_split_the_extent_evenly():
+    slabs = SlabDecomposition.equal(2, -1.0, 2.0, 3)
+    np.testing.assert_array_equal(slabs.bounds, [-1.0, 0.0, 1.0, 2.0])
+    assert (slabs.ranks, slabs.lo, slabs.hi, slabs.axis) == (3, -1.0, 2.0, 2)
+
+
+def test_owner_of_uses_half_open_slabs_and_gives_the_top_face_to_the_last():
+    slabs = SlabDecomposition(0, np.array([0.0, 1.0, 3.0, 4.0]))
+    x = np.array([0.0, 0.999, 1.0, 2.5, 3.0, 3.999, 4.0])
+    np.testing.assert_array_equal(slabs.owner_of(x), [0, 0, 1, 1, 2, 2, 2])
+
+
+def test_owner_of_names_every_body_outside_the_domain():
+    slabs = SlabDecomposition.equal(1, 0.0, 1.0, 2)
+    ids = np.array([10, 11, 12, 13, 14])
+    with pytest.raises(OutsideDomainError) as caught:
+        slabs.owner_of(np.array([0.5, -0.1, 0.2, np.nan, 1.5]), ids)
+    np.testing.assert_array_equal(caught.value.ids, [11, 13, 14])
+    assert "3 bodies left the domain along axis 1 [0, 1]: ids 11, 13, 14" in str(caught.value)
+
+
+def test_slab_index_marks_outside_with_minus_one_and_handles_no_bodies():
+    slabs = SlabDecomposition.equal(0, 0.0, 1.0, 2)
+    np.testing.assert_array_equal(slabs.slab_index(np.array([-1e-300, 0.5, 1.0 + 1e-15])),
+                                  [-1, 1, -1])
+    assert slabs.owner_of(np.empty(0)).shape == (0,)
+
+
+def test_check_width_refuses_a_slab_narrower_than_the_halo_with_the_usable_rank_count():
+    slabs = SlabDecomposition.equal(2, 0.0, 1.0, 4)          # slabs 0.25 wide
+    slabs.check_width(0.25)
+    with pytest.raises(ValueError) as caught:
+        slabs.check_width(0.3)
+    assert str(caught.value) == (
+        "slab 0 along axis 2 is 0.25 wide, narrower than the halo 0.3 (largest body "
+        "diameter + skin); the domain [0, 1] takes at most 3 ranks")
+
+
+def test_check_width_names_the_narrow_slab_of_uneven_bounds():
+    slabs = SlabDecomposition(0, np.array([0.0, 0.5, 0.6, 1.0]))
+    with pytest.raises(ValueError, match=r"slab 1 .* at most 9 ranks"):
+        slabs.check_width(0.1 + 1e-9)
+
+
+def test_max_ranks_is_floor_of_extent_over_halo_and_at_least_one():
+    slabs = SlabDecomposition.equal(0, 0.0, 1.0, 2)
+    assert slabs.max_ranks(0.1) == 10       # 1 / 0.1 rounds to 9.999...: still 10 fit
+    assert slabs.max_ranks(0.3) == 3
+    assert slabs.max_ranks(5.0) == 1
+    SlabDecomposition.equal(0, 0.0, 1.0, 1).check_width(5.0)   # one slab: no neighbours
+
+
+@pytest.mark.parametrize("bounds", [[0.0], [0.0, 0.0], [1.0, 0.5], [0.0, np.inf]])
+def test_bad_bounds_are_refused(bounds):
+    with pytest.raises(ValueError):
+        SlabDecomposition(0, np.array(bounds))
+
