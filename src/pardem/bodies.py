@@ -17,9 +17,18 @@ from pardem.dynamics.rotation import quat_multiply, quat_multiply_conjugate
 from pardem.shapes.table import ShapeTable
 
 
+# The per-body arrays that travel with a body between ranks (migration, ghosts).
+STATE_ARRAYS = ("id", "shape", "material", "position", "velocity", "quaternion",
+                "angular_momentum", "mass", "inv_mass", "inv_inertia", "force", "torque",
+                "predicted_velocity", "predicted_angular_velocity")
+
+
 @dataclass
 class Bodies:
-    """Per-body arrays, float64 / int64, C-contiguous (Numba compiles each kernel once)."""
+    """Per-body arrays, float64 / int64, C-contiguous (Numba compiles each kernel once).
+
+    Rows [0, n_owned) are this rank's bodies, the rest ghosts (copies of bodies owned by
+    other ranks, refreshed every step)."""
 
     id: np.ndarray                # (N,) int64 global id
     shape: np.ndarray             # (N,) int64 index into the shape table
@@ -31,19 +40,34 @@ class Bodies:
     mass: np.ndarray              # (N,)
     inv_mass: np.ndarray          # (N,)
     inv_inertia: np.ndarray       # (N, 3) 1 / principal moments
-    force: np.ndarray = field(init=False)
-    torque: np.ndarray = field(init=False)
-    angular_velocity: np.ndarray = field(init=False)  # world, derived from L each step
+    force: np.ndarray = None      # (N, 3) of the latest force evaluation
+    torque: np.ndarray = None     # (N, 3)
+    predicted_velocity: np.ndarray = None          # (N, 3) v(t + dt), for the contact laws
+    predicted_angular_velocity: np.ndarray = None  # (N, 3) world
+    n_owned: int = -1
+    angular_velocity: np.ndarray = field(init=False)  # world, derived from L
 
     def __post_init__(self) -> None:
         n = len(self.id)
-        self.force = np.zeros((n, 3))
-        self.torque = np.zeros((n, 3))
+        for name in ("force", "torque", "predicted_velocity", "predicted_angular_velocity"):
+            if getattr(self, name) is None:
+                setattr(self, name, np.zeros((n, 3)))
+        if self.n_owned < 0:
+            self.n_owned = n
         self.angular_velocity = np.zeros((n, 3))
         self.refresh_angular_velocity()
 
     def __len__(self) -> int:
         return len(self.id)
+
+    def arrays(self, owned_only: bool = False) -> dict[str, np.ndarray]:
+        rows = slice(0, self.n_owned) if owned_only else slice(None)
+        return {name: getattr(self, name)[rows] for name in STATE_ARRAYS}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], n_owned: int) -> Bodies:
+        return cls(**{name: np.ascontiguousarray(arrays[name]) for name in STATE_ARRAYS},
+                   n_owned=n_owned)
 
     def refresh_angular_velocity(self) -> None:
         angular_velocities(self.quaternion, self.angular_momentum, self.inv_inertia,
@@ -58,10 +82,12 @@ class Bodies:
         return out
 
     def kinetic_energy(self) -> float:
-        translational = 0.5 * np.sum(self.mass * np.einsum("ij,ij->i", self.velocity,
-                                                            self.velocity))
-        rotational = 0.5 * np.sum(np.einsum("ij,ij->i", self.angular_velocity,
-                                            self.angular_momentum))
+        """Kinetic energy of the owned rows [J]."""
+        owned = slice(0, self.n_owned)
+        translational = 0.5 * np.sum(self.mass[owned] * np.einsum(
+            "ij,ij->i", self.velocity[owned], self.velocity[owned]))
+        rotational = 0.5 * np.sum(np.einsum("ij,ij->i", self.angular_velocity[owned],
+                                            self.angular_momentum[owned]))
         return float(translational + rotational)
 
 

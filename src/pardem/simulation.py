@@ -31,6 +31,7 @@ from pardem.forces.sweep import (N_STATS, STAT_CONTACTS, STAT_ELASTIC_ENERGY,
                                  STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO, STAT_SOLVES,
                                  STAT_WORST_I, STAT_WORST_J, new_stats, select_sweeps)
 from pardem.insertion import InsertionFailed, insert_bodies
+from pardem.parallel.domain import Domain, domain_extent
 from pardem.scene import Scene
 from pardem.shapes.table import ShapeTable
 
@@ -101,7 +102,8 @@ class StepStatistics:
 class Simulation:
     """One rank's share of a scene: bodies, walls, neighbour lists, contact history."""
 
-    def __init__(self, scene: Scene, dt: float | None = None):
+    def __init__(self, scene: Scene, dt: float | None = None, comm=None):
+        """comm: an mpi4py communicator for a decomposed run (None or one rank: serial)."""
         self.scene = scene
         self.dt = float(dt if dt is not None else choose_time_step(scene).dt)
         self.shape_names = scene.shape_names
@@ -109,7 +111,6 @@ class Simulation:
         self.elements = PrincipalElementTable.from_table(self.table)
         self._set_up_materials()
         self._set_up_walls()
-        self.bodies = self._create_bodies()
         self.step_index = 0
         self.time = 0.0
         self.skin = float(scene.contact.skin)
@@ -129,9 +130,17 @@ class Simulation:
         self._wall_stats = new_stats()
         self._peak_kinetic = 0.0
         self._reference_energy: float | None = None
-        self._predicted_velocity = np.zeros((0, 3))
-        self._predicted_angular_velocity = np.zeros((0, 3))
-        self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0}
+        self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0,
+                        "communication": 0.0}
+        everything = self._create_bodies()
+        axis = "xyz".index(scene.simulation.decomposition_axis)
+        bound = self.table.shape_bound_radius
+        halo = 2.0 * float(bound.max()) + self.skin
+        lo, hi = domain_extent(scene, axis, everything.position, bound[everything.shape])
+        self.domain = Domain(comm, axis, lo, hi, halo, scene.file)
+        owned = self.domain.keep_owned(everything.arrays())
+        self.bodies = Bodies.from_arrays(owned, len(owned["id"]))
+        self._predict()
         self._rebuild()
         self._compute_forces()
 
@@ -232,10 +241,18 @@ class Simulation:
     # ------------------------------------------------------------------ neighbour lists
 
     def _rebuild(self) -> None:
+        """Migrate and exchange ghosts (K ranks), then rebuild the neighbour lists."""
+        started = time.perf_counter()
+        if self.domain.parallel:
+            arrays, n_owned, self.pair_history, self.wall_history = self.domain.redistribute(
+                self.bodies.arrays(owned_only=True), self.pair_history, self.wall_history,
+                lambda owned: self.table.shape_bound_radius[owned["shape"]])
+            self.bodies = Bodies.from_arrays(arrays, n_owned)
+        self.timings["communication"] += time.perf_counter() - started
         started = time.perf_counter()
         b = self.bodies
         bound = self.table.shape_bound_radius[b.shape]
-        body_pairs = find_body_pairs(b.position, bound, b.id, len(b), self.skin)
+        body_pairs = find_body_pairs(b.position, bound, b.id, b.n_owned, self.skin)
         pairs = expand_element_pairs(body_pairs, b.position, b.quaternion, b.shape,
                                      self.elements.shape_elem_start, self.elements.elem_offset,
                                      self.table.elem_bound_radius, self.skin)
@@ -244,17 +261,20 @@ class Simulation:
         self.pair_history = self.pair_history.carry(keys)
         self.wall_candidates, wall_keys = self._wall_candidates(bound)
         self.wall_history = self.wall_history.carry(wall_keys)
-        self.position_at_build = b.position.copy()
+        self.position_at_build = b.position[:b.n_owned].copy()
         self.stats.rebuilds += 1
         self.timings["neighbours"] += time.perf_counter() - started
 
     def _wall_candidates(self, bound: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(row, element, wall) of every element of a body whose bounding sphere is within
-        the skin of a wall, with history keys [id << 20 | element, wall], sorted."""
+        the skin of a wall, with history keys [id << 20 | element, wall], sorted. Owned
+        bodies only: walls act on each body on its owner's rank."""
         b = self.bodies
-        if not len(self.walls) or not len(b):
+        if not len(self.walls) or not b.n_owned:
             return np.empty((0, 3), dtype=np.int64), np.empty((0, 2), dtype=np.int64)
-        height = np.einsum("bwk,wk->bw", b.position[:, None, :] - self.wall_point[None],
+        owned = slice(0, b.n_owned)
+        bound = bound[owned]
+        height = np.einsum("bwk,wk->bw", b.position[owned, None, :] - self.wall_point[None],
                            self.wall_normal)
         rows, walls = np.nonzero(height < bound[:, None] + self.skin)
         start = self.elements.shape_elem_start
@@ -273,12 +293,7 @@ class Simulation:
     def _compute_forces(self) -> None:
         started = time.perf_counter()
         b = self.bodies
-        if self._predicted_velocity.shape != b.velocity.shape:
-            self._predicted_velocity = np.zeros_like(b.velocity)
-            self._predicted_angular_velocity = np.zeros_like(b.velocity)
-        v, w = self._predicted_velocity, self._predicted_angular_velocity
-        predict_velocities(b.quaternion, b.velocity, b.angular_momentum, b.force, b.torque,
-                           b.inv_mass, b.inv_inertia, self.gravity, 0.5 * self.dt, v, w)
+        v, w = b.predicted_velocity, b.predicted_angular_velocity
         b.force[:] = 0.0
         b.torque[:] = 0.0
         e = self.elements
@@ -310,25 +325,44 @@ class Simulation:
         self.timings["forces"] += time.perf_counter() - started
         self._check_overlaps(pair_stats, wall_stats)
 
+    def _predict(self) -> None:
+        """End-of-step velocities of the owned rows for the contact laws
+        (dynamics.integrator.predict_velocities); ghosts receive the owners' values."""
+        b = self.bodies
+        n = b.n_owned
+        predict_velocities(b.quaternion[:n], b.velocity[:n], b.angular_momentum[:n],
+                           b.force[:n], b.torque[:n], b.inv_mass[:n], b.inv_inertia[:n],
+                           self.gravity, 0.5 * self.dt, b.predicted_velocity[:n],
+                           b.predicted_angular_velocity[:n])
+
     # ------------------------------------------------------------------ stepping
 
     def step(self, count: int = 1) -> None:
-        """Advance `count` steps of dt."""
-        b = self.bodies
+        """Advance `count` steps of dt (collective over the ranks)."""
         half = 0.5 * self.dt
         for _ in range(count):
+            b = self.bodies
+            n = b.n_owned
             started = time.perf_counter()
-            kick(b.velocity, b.angular_momentum, b.force, b.torque, b.inv_mass, self.gravity,
-                 half)
-            drift_rotate(b.position, b.velocity, b.quaternion, b.angular_momentum,
-                         b.inv_inertia, b.inv_mass, self.dt)
+            kick(b.velocity[:n], b.angular_momentum[:n], b.force[:n], b.torque[:n],
+                 b.inv_mass[:n], self.gravity, half)
+            drift_rotate(b.position[:n], b.velocity[:n], b.quaternion[:n],
+                         b.angular_momentum[:n], b.inv_inertia[:n], b.inv_mass[:n], self.dt)
+            self._predict()
             self.timings["integration"] += time.perf_counter() - started
-            if needs_rebuild(b.position, self.position_at_build, self.skin):
-                self._rebuild()
-            self._compute_forces()
+            moved = needs_rebuild(b.position[:n], self.position_at_build, self.skin)
             started = time.perf_counter()
-            kick(b.velocity, b.angular_momentum, b.force, b.torque, b.inv_mass, self.gravity,
-                 half)
+            if self.domain.any(moved):
+                self._rebuild()
+            else:
+                self.domain.refresh_ghosts(b.arrays())
+                self.timings["communication"] += time.perf_counter() - started
+            self._compute_forces()
+            b = self.bodies
+            n = b.n_owned
+            started = time.perf_counter()
+            kick(b.velocity[:n], b.angular_momentum[:n], b.force[:n], b.torque[:n],
+                 b.inv_mass[:n], self.gravity, half)
             self.timings["integration"] += time.perf_counter() - started
             self.step_index += 1
             self.time = self.step_index * self.dt
@@ -338,49 +372,87 @@ class Simulation:
     # ------------------------------------------------------------------ checks
 
     def mechanical_energy(self) -> float:
-        """Kinetic + gravitational potential + elastic contact energy [J]."""
+        """Kinetic + gravitational potential + elastic contact energy of all ranks [J]
+        (collective; a pair across a slab boundary counts its elastic energy twice)."""
+        kinetic, potential = self._local_energies()
+        return float(np.sum(self.domain.sum(np.array([kinetic, potential,
+                                                      self.stats.elastic_energy]))))
+
+    def _local_energies(self) -> tuple[float, float]:
         b = self.bodies
         b.refresh_angular_velocity()
-        potential = -float(np.sum(b.mass * (b.position @ self.gravity)))
-        return b.kinetic_energy() + potential + self.stats.elastic_energy
+        n = b.n_owned
+        potential = -float(np.sum(b.mass[:n] * (b.position[:n] @ self.gravity)))
+        return b.kinetic_energy(), potential
+
+    def kinetic_energy(self) -> float:
+        """Total kinetic energy of all ranks [J] (collective)."""
+        return float(self.domain.sum(np.array([self._local_energies()[0]]))[0])
 
     def check_health(self) -> None:
-        """Stop the run (RunError) on NaN state or on energy gained in a passive system."""
+        """Stop the run (RunError, on every rank) on a non-finite state or on energy
+        gained in a passive system. Collective."""
         b = self.bodies
-        finite = np.isfinite(b.position).all(axis=1) & np.isfinite(b.velocity).all(axis=1)
-        if not finite.all():
-            bad = b.id[~finite][:10].tolist()
+        n = b.n_owned
+        finite = np.isfinite(b.position[:n]).all(axis=1) & np.isfinite(b.velocity[:n]).all(axis=1)
+        if self.domain.any(not finite.all()):
+            bad = self.domain.gather_ids(b.id[:n][~finite][:10])[:10]
             raise RunError(f"blow-up at step {self.step_index} (t = {self.time:.6g} s): "
                            f"non-finite position or velocity of particle id(s) {bad}")
-        kinetic = b.kinetic_energy()
+        kinetic_local, potential_local = self._local_energies()
+        kinetic, potential, elastic = self.domain.sum(
+            np.array([kinetic_local, potential_local, self.stats.elastic_energy]))
         self._peak_kinetic = max(self._peak_kinetic, kinetic)
-        energy = self.mechanical_energy()
+        energy = kinetic + potential + elastic
         if self._reference_energy is None:
             self._reference_energy = energy
             return
         gained = energy - self._reference_energy
         if self._peak_kinetic > 0.0 and gained > ENERGY_GAIN_FRACTION * self._peak_kinetic:
-            fastest = b.id[np.argsort(-np.einsum("ij,ij->i", b.velocity, b.velocity))[:5]]
+            speed2 = np.einsum("ij,ij->i", b.velocity[:n], b.velocity[:n])
+            fastest = self.domain.gather_ids(b.id[:n][np.argsort(-speed2)[:5]])
             raise RunError(
                 f"blow-up at step {self.step_index} (t = {self.time:.6g} s): mechanical energy "
                 f"rose by {gained:.3g} J ({gained / self._peak_kinetic:.1%} of the peak kinetic "
-                f"energy) in a system without energy input; fastest particle id(s) "
-                f"{fastest.tolist()}; reduce dt (now {self.dt:.3g} s)")
+                f"energy) in a system without energy input; among the fastest particle id(s) "
+                f"{fastest}; reduce dt (now {self.dt:.3g} s)")
 
     def _check_overlaps(self, pair_stats: np.ndarray, wall_stats: np.ndarray) -> None:
         worst = max(pair_stats[STAT_MAX_OVERLAP_RATIO], wall_stats[STAT_MAX_OVERLAP_RATIO])
-        if worst <= MAX_OVERLAP_FRACTION:
-            return
-        if pair_stats[STAT_MAX_OVERLAP_RATIO] >= wall_stats[STAT_MAX_OVERLAP_RATIO]:
-            i, j = int(pair_stats[STAT_WORST_I]), int(pair_stats[STAT_WORST_J])
-            what = f"particles {self.bodies.id[i]} and {self.bodies.id[j]}"
+        if self.domain.parallel:
+            # agreed on every step so that all ranks stop together
+            worst_anywhere = float(self.domain.max(np.array([worst]))[0])
         else:
-            i, w = int(wall_stats[STAT_WORST_I]), -2 - int(wall_stats[STAT_WORST_J])
-            what = f"particle {self.bodies.id[i]} and wall {w}"
+            worst_anywhere = worst
+        if worst_anywhere <= MAX_OVERLAP_FRACTION:
+            return
+        what = ""
+        if worst > MAX_OVERLAP_FRACTION:
+            if pair_stats[STAT_MAX_OVERLAP_RATIO] >= wall_stats[STAT_MAX_OVERLAP_RATIO]:
+                i, j = int(pair_stats[STAT_WORST_I]), int(pair_stats[STAT_WORST_J])
+                what = f"particles {self.bodies.id[i]} and {self.bodies.id[j]}"
+            else:
+                i, w = int(wall_stats[STAT_WORST_I]), -2 - int(wall_stats[STAT_WORST_J])
+                what = f"particle {self.bodies.id[i]} and wall {w}"
+        if self.domain.parallel:
+            what = " / ".join(sorted({t for t in self.domain.comm.allgather(what) if t}))
         raise RunError(
             f"blow-up at step {self.step_index} (t = {self.time:.6g} s): overlap of {what} is "
-            f"{worst:.2f} x the smaller equal-volume radius (limit {MAX_OVERLAP_FRACTION}); "
-            f"reduce dt (now {self.dt:.3g} s)")
+            f"{worst_anywhere:.2f} x the smaller equal-volume radius (limit "
+            f"{MAX_OVERLAP_FRACTION}); reduce dt (now {self.dt:.3g} s)")
+
+    def balance(self) -> float:
+        """Move the slab boundaries so each rank's cost is equal (cost per body: 1 + its
+        candidate element pairs, a proxy for its share of the force kernel), then
+        migrate. Returns the imbalance (max / mean of the proxy) before. Collective."""
+        b = self.bodies
+        n = b.n_owned
+        pair_rows = np.concatenate([self.pairs[:, 0], self.pairs[:, 2]])
+        cost = 1.0 + np.bincount(pair_rows[pair_rows < n], minlength=n)[:n].astype(np.float64)
+        before = self.domain.costs_per_rank(float(cost.sum()))
+        self.domain.rebalance(b.position[:n, self.domain.axis], cost)
+        self._rebuild()
+        return float(before.max() / before.mean()) if before.mean() > 0 else 1.0
 
     # ------------------------------------------------------------------ views
 
@@ -388,7 +460,12 @@ class Simulation:
         return self.bodies.own_quaternions(self.table)
 
     def contact_count(self) -> int:
-        return int(self.pair_history.ints[:, TOUCHING].sum())
+        """Touching element pairs and element-wall contacts of all ranks, each counted
+        once (a pair by the owner of its lower-id body). Collective."""
+        touching = self.pair_history.ints[:, TOUCHING] == 1
+        local = np.count_nonzero(touching & (self.pairs[:, 0] < self.bodies.n_owned))
+        local += int(self.wall_history.ints[:, TOUCHING].sum())
+        return int(self.domain.sum(np.array([float(local)]))[0])
 
 
 # ---------------------------------------------------------------------- pardem run
@@ -402,12 +479,8 @@ def total_steps(scene: Scene, dt: float) -> int:
 
 
 def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Simulation:
-    """`pardem run`: simulate the scene to its end, writing frames to `out`.
-
-    Until the domain decomposition lands every rank of an MPI launch integrates all
-    bodies (replicated, identical by construction) and rank 0 alone contributes rows to
-    the collective write.
-    """
+    """`pardem run`: simulate the scene to its end on every rank of COMM_WORLD, writing
+    frames to `out` (collective HDF5: each rank writes its own bodies)."""
     from mpi4py import MPI
 
     from pardem.cli.progress import Progress
@@ -418,53 +491,70 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
     comm = MPI.COMM_WORLD
     say = console.info if console is not None else (lambda line: None)
     started = time.perf_counter()
-    sim = Simulation(scene)
+    sim = Simulation(scene, comm=comm)
     steps = total_steps(scene, sim.dt)
     output_every = max(1, int(round(scene.simulation.output_every / sim.dt)))
-    say(f"pardem: {len(sim.bodies)} bodies, {len(sim.shape_names)} shape(s), "
+    balance_every = (int(round(scene.simulation.balance_every / sim.dt))
+                     if scene.simulation.balance_every > 0 and comm.size > 1 else 0)
+    n_bodies = int(sim.domain.sum(np.array([float(sim.bodies.n_owned)]))[0])
+    say(f"pardem: {n_bodies} bodies, {len(sim.shape_names)} shape(s), "
         f"{len(sim.walls)} wall(s); dt = {sim.dt:.4g} s, {steps} steps, a frame every "
-        f"{output_every} steps -> {out}; set-up {time.perf_counter() - started:.1f} s")
-    if comm.size > 1:
-        say(f"pardem: {comm.size} ranks: domain decomposition is not implemented yet, so "
-            "every rank integrates all bodies and rank 0 writes")
+        f"{output_every} steps -> {out}; {comm.size} rank(s), slabs along "
+        f"{scene.simulation.decomposition_axis}; set-up {time.perf_counter() - started:.1f} s")
     progress = Progress(steps, enabled=console is not None and console.verbosity > 0
                         and comm.rank == 0)
-    mine = comm.rank == 0
-    slab_bounds = np.array([-np.inf, np.inf])
+    cost_at_frame = sim.timings["forces"]
+    imbalance = 1.0
 
     def write(writer: FrameWriter) -> None:
         b = sim.bodies
-        rows = slice(None) if mine else slice(0, 0)
+        n = b.n_owned
         b.refresh_angular_velocity()
+        failures = int(sim.domain.sum(np.array([float(sim.stats.total_solver_failures)]))[0])
         writer.write_frame(
-            sim.step_index, sim.time, b.id[rows].astype(np.int64),
-            b.shape[rows].astype(np.int32), b.position[rows].copy(),
-            sim.own_orientations()[rows], b.velocity[rows].copy(),
-            b.angular_velocity[rows].copy(), slab_bounds, 1.0,
-            sim.stats.total_solver_failures)
+            sim.step_index, sim.time, b.id[:n].copy(), b.shape[:n].astype(np.int32),
+            b.position[:n].copy(), sim.own_orientations()[:n], b.velocity[:n].copy(),
+            b.angular_velocity[:n].copy(), sim.domain.slab_bounds.astype(np.float64),
+            float(imbalance), failures)
 
     with FrameWriter(out, comm, scene, sim.table, sim.dt) as writer:
         write(writer)
         while sim.step_index < steps:
-            chunk = min(output_every - sim.step_index % output_every, steps - sim.step_index)
-            sim.step(chunk)
-            progress.update(sim.step_index, sim.time, sim.stats.contacts + sim.stats.wall_contacts,
-                            sim.stats.total_solver_failures)
+            next_stop = min(steps, (sim.step_index // output_every + 1) * output_every)
+            if balance_every:
+                next_stop = min(next_stop, (sim.step_index // balance_every + 1) * balance_every)
+            sim.step(next_stop - sim.step_index)
+            if balance_every and sim.step_index % balance_every == 0:
+                before = sim.balance()
+                say(f"pardem: step {sim.step_index}: balanced slabs "
+                    f"{np.array2string(sim.domain.slab_bounds, precision=4)}; imbalance "
+                    f"before {before:.2f}")
+            contacts = sim.contact_count()
+            failures = int(sim.domain.sum(np.array([float(sim.stats.total_solver_failures)]))[0])
+            progress.update(sim.step_index, sim.time, contacts, failures)
             if sim.step_index % output_every == 0 or sim.step_index == steps:
+                costs = sim.domain.costs_per_rank(sim.timings["forces"] - cost_at_frame)
+                cost_at_frame = sim.timings["forces"]
+                imbalance = float(costs.max() / costs.mean()) if costs.mean() > 0 else 1.0
                 write(writer)
-    progress.finish(sim.step_index, sim.time, sim.stats.contacts + sim.stats.wall_contacts,
-                    sim.stats.total_solver_failures)
+    contacts = sim.contact_count()
+    failures = int(sim.domain.sum(np.array([float(sim.stats.total_solver_failures)]))[0])
+    progress.finish(sim.step_index, sim.time, contacts, failures)
     wall = time.perf_counter() - started
-    if scene.container is not None and comm.rank == 0 and len(sim.bodies):
+    kinetic = sim.kinetic_energy()
+    if scene.container is not None:
         lo, hi = scene.container.lo, scene.container.hi
         b = sim.bodies
-        fraction = global_packing_fraction(
-            sim.table.shape_volume[b.shape], b.position[:, 2],
-            sim.table.shape_equal_radius[b.shape], lo[2], (hi[0] - lo[0]) * (hi[1] - lo[1]))
+        n = b.n_owned
+        z = np.concatenate(comm.allgather(b.position[:n, 2])) if comm.size > 1 else b.position[:n, 2]
+        shapes = np.concatenate(comm.allgather(b.shape[:n])) if comm.size > 1 else b.shape[:n]
+        radius = sim.table.shape_equal_radius[shapes]
+        fraction = global_packing_fraction(sim.table.shape_volume[shapes], z, radius, lo[2],
+                                           (hi[0] - lo[0]) * (hi[1] - lo[1]))
         say(f"pardem: global packing fraction {fraction:.4f} (particle volume / floor area x "
-            f"bed height {bed_height(b.position[:, 2], sim.table.shape_equal_radius[b.shape], lo[2]) * 1e3:.2f} mm; "
-            f"kinetic energy {b.kinetic_energy():.3g} J)")
+            f"bed height {bed_height(z, radius, lo[2]) * 1e3:.2f} mm; kinetic energy "
+            f"{kinetic:.3g} J)")
     say(f"pardem: done in {wall:.1f} s ({steps / max(wall, 1e-9):,.0f} steps/s, "
-        f"{steps * len(sim.bodies) / max(wall, 1e-9):,.0f} particle-steps/s); "
-        f"solver failures {sim.stats.total_solver_failures}; wrote {out}")
+        f"{steps * n_bodies / max(wall, 1e-9):,.0f} particle-steps/s); solver failures "
+        f"{failures}; wrote {out}")
     return sim

@@ -1,0 +1,154 @@
+"""This rank's place in the slab decomposition, as the step loop sees it.
+
+`Domain` hides whether the run has one rank or many: with one rank every method is a
+cheap no-op (no mpi4py, no ghost code on the step path: a scene pays only for what it
+uses); with K ranks it owns the `SlabDecomposition`, the ghost plan and the reductions
+the step loop needs, built on `parallel.exchange` and `parallel.balance`.
+
+Per-body arrays travel as a dict name -> array (bodies.Bodies.arrays()). Ghost rows are
+refreshed every step between rebuilds with the arrays the force kernels read:
+position, quaternion and the predicted end-of-step velocities, so both ranks of a pair
+across a slab boundary evaluate it from bit-identical inputs.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pardem.contact.history import ContactHistory
+from pardem.errors import InputError, RunError
+from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
+
+DOMAIN_MARGIN = 0.5  # without a container: the bodies' span grown by this on each side
+GHOST_REFRESH = ("position", "quaternion", "predicted_velocity",
+                 "predicted_angular_velocity")
+
+
+class Domain:
+    """The slab layout of a run on `comm` (None or one rank: the serial case)."""
+
+    def __init__(self, comm, axis: int, lo: float, hi: float, halo: float, file: str):
+        self.comm = comm if comm is not None and comm.size > 1 else None
+        self.ranks = 1 if self.comm is None else self.comm.size
+        self.rank = 0 if self.comm is None else self.comm.rank
+        self.axis = axis
+        self.halo = halo
+        self.decomposition = SlabDecomposition.equal(axis, lo, hi, self.ranks)
+        try:
+            self.decomposition.check_width(halo)
+        except ValueError as exc:
+            raise InputError(file, "simulation.decomposition_axis", str(exc)) from None
+        self.plan = None
+        self.bytes_exchanged = 0
+
+    @property
+    def parallel(self) -> bool:
+        return self.comm is not None
+
+    @property
+    def slab_bounds(self) -> np.ndarray:
+        return self.decomposition.bounds
+
+    # ------------------------------------------------------------------ reductions
+
+    def any(self, flag: bool) -> bool:
+        if self.comm is None:
+            return bool(flag)
+        from mpi4py import MPI
+
+        return bool(self.comm.allreduce(bool(flag), op=MPI.LOR))
+
+    def sum(self, values: np.ndarray) -> np.ndarray:
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        if self.comm is None:
+            return values
+        total = np.empty_like(values)
+        self.comm.Allreduce(values, total)
+        return total
+
+    def max(self, values: np.ndarray) -> np.ndarray:
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        if self.comm is None:
+            return values
+        from mpi4py import MPI
+
+        out = np.empty_like(values)
+        self.comm.Allreduce(values, out, op=MPI.MAX)
+        return out
+
+    def gather_ids(self, ids: np.ndarray) -> list[int]:
+        ids = [int(i) for i in ids]
+        if self.comm is None:
+            return sorted(ids)
+        return sorted(i for part in self.comm.allgather(ids) for i in part)
+
+    # ------------------------------------------------------------------ bodies
+
+    def keep_owned(self, arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """From the full, identical body set every rank built: this rank's bodies."""
+        if self.comm is None:
+            return arrays
+        try:
+            owner = self.decomposition.owner_of(arrays["position"][:, self.axis], arrays["id"])
+        except OutsideDomainError as exc:
+            raise RunError(f"{exc}") from None
+        mine = owner == self.rank
+        return {name: np.ascontiguousarray(array[mine]) for name, array in arrays.items()}
+
+    def redistribute(self, arrays: dict[str, np.ndarray], pair_history: ContactHistory,
+                     wall_history: ContactHistory, bound_radius_of) -> tuple:
+        """At a rebuild: migrate bodies that left their slab (with their history), then
+        exchange whole ghost bodies. Returns (arrays with ghosts, n_owned, histories)."""
+        if self.comm is None:
+            return arrays, len(arrays["id"]), pair_history, wall_history
+        from pardem.parallel.exchange import exchange_ghosts, ghost_plan, migrate
+
+        try:
+            moved = migrate(self.comm, self.decomposition, arrays, pair_history, wall_history)
+        except OutsideDomainError as exc:
+            raise RunError(f"a body left the domain: {exc}") from None
+        owned = moved.arrays
+        self.plan = ghost_plan(self.comm, self.decomposition, owned["position"],
+                               bound_radius_of(owned), self.halo)
+        with_ghosts = exchange_ghosts(self.plan, owned, GHOST_REFRESH)
+        self.bytes_exchanged += moved.bytes_sent + self.plan.full_bytes_sent
+        return with_ghosts, len(owned["id"]), moved.pair_history, moved.wall_history
+
+    def refresh_ghosts(self, arrays: dict[str, np.ndarray]) -> None:
+        if self.comm is None or self.plan is None:
+            return
+        from pardem.parallel.exchange import refresh_ghosts
+
+        refresh_ghosts(self.plan, arrays)
+        self.bytes_exchanged += self.plan.refresh_bytes_sent
+
+    def rebalance(self, coordinate: np.ndarray, cost: np.ndarray) -> None:
+        """Move the slab boundaries to the cost quantiles (LAMMPS `balance shift`)."""
+        if self.comm is None:
+            return
+        from pardem.parallel.balance import balance
+
+        self.decomposition = balance(self.comm, self.decomposition, coordinate, cost,
+                                     self.halo)
+
+    def costs_per_rank(self, cost: float) -> np.ndarray:
+        if self.comm is None:
+            return np.array([cost])
+        return np.array(self.comm.allgather(float(cost)))
+
+
+def domain_extent(scene, axis: int, positions: np.ndarray, bound_radius: np.ndarray) -> tuple[float, float]:
+    """The decomposed axis's extent: the container's box when there is one (bodies above
+    an open top along z are covered up to the highest body), else the bodies' span; the
+    bodies' bounding spheres are always inside it."""
+    if len(positions):
+        lo = float(np.min(positions[:, axis] - bound_radius))
+        hi = float(np.max(positions[:, axis] + bound_radius))
+    else:
+        lo, hi = 0.0, 1.0
+    if scene.container is not None:
+        lo = min(lo, scene.container.lo[axis])
+        hi = max(hi, scene.container.hi[axis])
+    else:  # nothing holds the bodies: leave them room to spread
+        margin = DOMAIN_MARGIN * max(hi - lo, float(np.max(bound_radius, initial=0.0)))
+        lo, hi = lo - margin, hi + margin
+    return lo, hi
