@@ -32,6 +32,18 @@ def _verbosity_flags(parser: argparse.ArgumentParser, default) -> None:
                        help="print more detail")
 
 
+def _image_size(text: str) -> tuple[int, int]:
+    """'WxH' -> (W, H), each 16..8192 pixels."""
+    width, _, height = text.lower().partition("x")
+    try:
+        size = (int(width), int(height))
+    except ValueError:
+        size = (0, 0)
+    if not all(16 <= v <= 8192 for v in size):
+        raise argparse.ArgumentTypeError(f"--size must be WxH with 16..8192 pixels each, got '{text}'")
+    return size
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(
         prog="pardem",
@@ -55,6 +67,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     check = command("check", "validate a scene; print masses, time steps and a memory estimate")
     check.add_argument("scene", metavar="SCENE.toml")
+    check.add_argument("--compile", action="store_true",
+                       help="also compile the scene's kernels into the cache (before mpirun)")
 
     info = command("info", "frames, particles, shapes and run metadata of an output file")
     info.add_argument("file", metavar="FILE.h5")
@@ -67,6 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("file", metavar="FILE.h5")
     render.add_argument("--frame", type=int, default=-1, metavar="N", help="frame index (default: the last)")
     render.add_argument("-o", "--output", required=True, metavar="IMAGE.png")
+    render.add_argument("--size", type=_image_size, default=(1200, 900), metavar="WxH",
+                        help="image size in pixels (default: 1200x900)")
     return parser
 
 
@@ -80,13 +96,17 @@ def _dispatch(args: argparse.Namespace, console: Console) -> int:
         from pardem.cli.info import info_command
 
         return info_command(args, console)
-    if args.command in (None, "run"):
-        from pardem.cli.run import run_command
+    if args.command == "analyze":
+        from pardem.cli.analyze import analyze_command
 
-        return run_command(args, console)
-    from pardem.cli.pending import not_implemented
+        return analyze_command(args, console)
+    if args.command == "render":
+        from pardem.cli.render import render_command
 
-    return not_implemented(args, console)
+        return render_command(args, console)
+    from pardem.cli.run import run_command
+
+    return run_command(args, console)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -58,8 +58,23 @@ def check_command(args: argparse.Namespace, console: Console) -> int:
     frames = math.floor(duration / scene.simulation.output_every + 1e-9) + 1
     console.info(f"output estimate    {_bytes(frames * scene.particle_count * BYTES_PER_FRAME_ROW)} "
                  f"({frames} frames to {scene.simulation.output})")
+    if args.compile:
+        compile_kernels(scene, console)
     console.info("ok")
     return 0
+
+
+def compile_kernels(scene: Scene, console: Console) -> None:
+    """Build the scene on one rank and take one step, so every Numba kernel the run
+    needs is compiled into the on-disk cache (run it once before `mpirun`, so the ranks
+    do not all compile at the same time)."""
+    import time
+
+    from pardem.simulation import Simulation
+
+    started = time.perf_counter()
+    Simulation(scene).step(1)
+    console.info(f"kernels compiled and cached in {time.perf_counter() - started:.1f} s")
 
 
 def memory_estimate(scene: Scene) -> tuple[int, int]:

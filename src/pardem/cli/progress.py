@@ -1,8 +1,8 @@
 """The run's progress line on rank 0.
 
 In a terminal one line is redrawn in place (carriage return) a few times a second; in a
-batch log (stdout not a terminal) a plain line is printed every BATCH_INTERVAL seconds
-of wall time, so a Slurm log stays short and greppable:
+batch log (stdout not a terminal, or any MPI launch) a plain line is printed every
+BATCH_INTERVAL seconds of wall time, so a Slurm log stays short and greppable:
 
     [ 42.0%] t = 0.1260 s  step 35000/83300  2,950 steps/s  ETA 0:00:16  contacts 812  solver failures 0
 """
@@ -12,8 +12,10 @@ import sys
 import time
 from typing import TextIO
 
+from pardem.cli.console import launched_under_mpi
+
 TERMINAL_INTERVAL = 0.25  # seconds between redraws in a terminal
-BATCH_INTERVAL = 30.0     # seconds between lines in a batch log
+BATCH_INTERVAL = 30.0     # seconds between lines in a batch log (and under mpirun)
 
 
 def format_duration(seconds: float) -> str:
@@ -28,7 +30,11 @@ class Progress:
                  stream: TextIO | None = None, interactive: bool | None = None):
         self.stream = stream or sys.stdout
         self.enabled = enabled
-        self.interactive = self.stream.isatty() if interactive is None else interactive
+        if interactive is None:
+            # mpirun hands each rank a pseudo-terminal even when the job's output goes to
+            # a file, so under MPI a redrawn line cannot be told from a batch log
+            interactive = self.stream.isatty() and not launched_under_mpi()
+        self.interactive = interactive
         self.interval = TERMINAL_INTERVAL if self.interactive else BATCH_INTERVAL
         self.total = total_steps
         self.start_step = start_step

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# pardem on several nodes: slabs are cut along the scene's decomposition_axis, one per
+# rank, so keep the rank count below the domain length / halo (pardem refuses more, with
+# the largest usable count; see the README's "Cluster runs").
+#
+#   sbatch --nodes=4 slurm/pardem-multinode.sbatch SCENE.toml
+#   PARDEM_DRY_RUN=1 bash slurm/pardem-multinode.sbatch SCENE.toml   # locally, 2 ranks
+#
+#SBATCH --job-name=pardem
+#SBATCH --nodes=2
+#SBATCH --ntasks-per-node=16
+#SBATCH --cpus-per-task=1
+#SBATCH --time=12:00:00
+#SBATCH --output=pardem-%j.log
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+source "$here/pardem-env.sh"
+scene=${1:?usage: pardem-multinode.sbatch SCENE.toml [pardem run options]}
+shift
+# Parallel HDF5 on a network file system: POSIX locks are slow or unsupported there.
+export HDF5_USE_FILE_LOCKING=FALSE
+pardem_prepare "$scene"
+pardem_launch run "$scene_abs" --out "$job_dir/$(basename "${scene%.toml}").h5" "$@"
