@@ -154,10 +154,11 @@ def test_run_warns_when_dt_exceeds_the_safe_step(tmp_path, capsys, monkeypatch):
 
 
 @pytest.mark.parametrize("command", ["analyze", "render"])
-def test_pending_commands_exit_1(command, capsys):
-    argv = [command, "x.h5"] + (["-o", "x.png"] if command == "render" else [])
-    assert main(argv) == 1
-    assert capsys.readouterr().err == f"pardem {command}: not implemented yet\n"
+def test_file_commands_on_a_missing_file_exit_2_one_line(command, tmp_path, capsys):
+    missing = tmp_path / "x.h5"
+    argv = [command, str(missing)] + (["-o", str(tmp_path / "x.png")] if command == "render" else [])
+    assert main(argv) == 2
+    assert capsys.readouterr().err == f"{missing}: file not found\n"
 
 
 @pytest.mark.parametrize("command", ["run", "check", "info", "analyze", "render"])
