@@ -251,3 +251,44 @@ def test_linear_solve_and_regularisation_path():
     singular = np.zeros((4, 5))
     singular[:, :4] = np.outer(rng.normal(size=4), rng.normal(size=4))
     assert narrow.solve_augmented_4x4(singular) < narrow.SINGULAR_PIVOT
+
+
+@pytest.mark.parametrize("n", [4.0, 3.5, 2.0])
+def test_predicted_newton_exit_equals_fresh_evaluation(n):
+    """A Newton exit on a predicted step (no confirming evaluation) returns Taylor-model
+    values equal to a fresh evaluation at the returned point, which meets the tolerance."""
+    rng = np.random.default_rng(int(10 * n))
+    p_i, p_j = sq(1.0, 1.0, 1.5, n, n), sq(0.9, 0.9, 1.3, n, n)
+    tolerance, scale = 1e-10, 0.8
+    work, system, _ = narrow.make_workspace()
+    predicted = 0
+    for _ in range(30):
+        R_ij = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        R_ij *= np.sign(np.linalg.det(R_ij))
+        direction = rng.normal(size=3)
+        o_ij = 1.9 * direction / np.linalg.norm(direction)
+        X = 0.5 * o_ij
+        ok, _, lam, _, _ = narrow.midway_point_newton(p_i, p_j, o_ij, R_ij, n, scale, X, 1.0, 1e-13, 40, work, system)
+        assert ok
+        # restart from a point moved by 1e-7 of the size: one Newton step, then a predicted one
+        X += 1e-7 * rng.normal(size=3)
+        ok, its, lam, G_i, G_j = narrow.midway_point_newton(p_i, p_j, o_ij, R_ij, n, scale, X, lam, tolerance, 20, work, system)
+        assert ok
+        grad_i, grad_j = work[2].copy(), work[6].copy()
+        fresh_i, fresh_j = np.zeros(3), np.zeros(3)
+        F_i = narrow.own_value_grad_hess(p_i, X, n, fresh_i, np.zeros((3, 3)))
+        F_j = narrow.framed_value_grad_hess(p_j, o_ij, R_ij, X, n, np.zeros(3), np.zeros((3, 3)), fresh_j, np.zeros((3, 3)))
+        assert G_i == pytest.approx(F_i, abs=1e-13)
+        assert G_j == pytest.approx(F_j, abs=1e-13)
+        np.testing.assert_allclose(grad_i, fresh_i, rtol=0, atol=1e-11 * np.abs(fresh_i).max())
+        np.testing.assert_allclose(grad_j, fresh_j, rtol=0, atol=1e-11 * np.abs(fresh_j).max())
+        _, worst = narrow.residual_norm2(fresh_i, fresh_j, F_i, F_j, lam, scale)
+        assert worst < tolerance
+        predicted += its == 1 and np.abs(grad_i - fresh_i).max() > 0.0
+    assert predicted > 0  # the predicted exit was exercised
+
+
+@pytest.mark.parametrize("exponent", [1.0, 2.0, 2.5, 4.0, 7.0])
+def test_blockiness_root_equals_pow(exponent):
+    for h in (0.0, 1e-300, 1e-5, 0.3, 1.0, 2.7, 1e40):
+        assert narrow.blockiness_root(h, exponent) == pytest.approx(h ** (1.0 / exponent), rel=4e-16)

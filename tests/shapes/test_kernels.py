@@ -259,7 +259,9 @@ def test_surface_points_have_zero_f_and_g(axes, n1, n2):
 @given(
     n1=st.sampled_from(EXPONENTS),
     n2=st.sampled_from(EXPONENTS),
-    direction=st.tuples(*[st.floats(-1, 1) for _ in range(3)]).filter(lambda d: max(map(abs, d)) > 0.05),
+    # subnormal components lose relative precision when scaled, breaking the 1e-12 check
+    direction=st.tuples(*[st.floats(-1, 1, allow_subnormal=False) for _ in range(3)]).filter(
+        lambda d: max(map(abs, d)) > 0.05),
     scale=st.floats(1e-3, 1e3),
 )
 def test_distance_function_is_homogeneous_of_degree_one(n1, n2, direction, scale):
@@ -306,6 +308,26 @@ def test_integer_fast_path_equals_general_path(n1, n2):
             K._shape_function_grad(p, *point, g_fast, True)
             K._shape_function_grad(p, *point, g_general, False)
             np.testing.assert_allclose(g_fast, g_general, rtol=0, atol=1e-13 * np.abs(g_general).max())
+
+
+@pytest.mark.parametrize("n", EXPONENTS + (3.5,))
+@pytest.mark.parametrize("use_int", [True, False], ids=["int", "pow"])
+def test_separable_path_equals_nested_path(n, use_int):
+    """n1 == n2 takes the separable kernels; the nested ones (n1 != n2) must agree there."""
+    rng = np.random.default_rng(int(10 * n) + use_int)
+    scaled = np.vstack([rng.uniform(0.0, 1.5, (40, 3)), np.abs(special_points()[::3])])
+    for X, Y, Z in scaled:
+        value_s = K._separable_value(X, Y, Z, n, use_int)
+        assert value_s == pytest.approx(K._nested_value(X, Y, Z, n, n, use_int), rel=1e-13, abs=1e-15)
+        gs, gn = np.zeros(3), np.zeros(3)
+        assert K._separable_grad(X, Y, Z, n, use_int, gs) == pytest.approx(value_s, rel=1e-13, abs=1e-15)
+        K._nested_grad(X, Y, Z, n, n, use_int, gn)
+        np.testing.assert_allclose(gs, gn, rtol=0, atol=1e-13 * max(np.abs(gn).max(), 1.0))
+        hs, hn = np.zeros((3, 3)), np.zeros((3, 3))
+        assert K._separable_grad_hess(X, Y, Z, n, use_int, gs, hs) == pytest.approx(value_s, rel=1e-13, abs=1e-15)
+        K._nested_grad_hess(X, Y, Z, n, n, use_int, gn, hn)
+        np.testing.assert_allclose(gs, gn, rtol=0, atol=1e-13 * max(np.abs(gn).max(), 1.0))
+        np.testing.assert_allclose(hs, hn, rtol=0, atol=1e-12 * max(np.abs(hn).max(), 1.0))
 
 
 def support(p, d):

@@ -70,6 +70,9 @@ MORPH_TOLERANCE = 1e-3  # intermediate morph shapes need only a rough solution
 MORPH_MAX_ITERATIONS = 8
 SINGULAR_PIVOT = 1e-12  # |pivot| / max |entry| below this: regularise the 4x4 solve
 REGULARISATION = 1e-8  # mu / max |entry| of the regularised solve
+# a Newton step (scaled) at most this times sqrt(tolerance) leaves a residual of about
+# step^2 << tolerance: it is taken without a confirming evaluation (midway_point_newton)
+PREDICTED_STEP_FACTOR = 0.1
 SURFACE_MAX_ITERATIONS = 60
 DENSITY_FLOOR = 1e-300  # keeps h^(1/m - 1) finite at an element's exact centre
 
@@ -126,7 +129,7 @@ def element_pose(position, body_quat, elem_offset, elem_quat, body_rot, quat_buf
 # ------------------------------------------------------------------ shape in world
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def to_own_frame(origin, rot, X):
     """R^T (X - origin) as a tuple (x, y, z)."""
     dx = X[0] - origin[0]
@@ -139,7 +142,17 @@ def to_own_frame(origin, rot, X):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def blockiness_root(h, exponent):
+    """h^(1/exponent) for h >= 0: square roots for exponent 2 and 4 (common blockiness), pow otherwise."""
+    if exponent == 2.0:
+        return math.sqrt(h)
+    if exponent == 4.0:
+        return math.sqrt(math.sqrt(h))
+    return h ** (1.0 / exponent)
+
+
+@njit(cache=True, inline="always")
 def common_exponent_transform(F, grad, hess, exponent):
     """G = (F + 1)^(1/m) - 1 with grad G, Hess G in place (physics.md, distance-like G).
 
@@ -150,7 +163,7 @@ def common_exponent_transform(F, grad, hess, exponent):
         return F
     h = max(F + 1.0, DENSITY_FLOOR)
     inv_m = 1.0 / exponent
-    root = h**inv_m
+    root = blockiness_root(h, exponent)
     c = inv_m * root / h
     curvature = (inv_m - 1.0) / h
     for a in range(3):
@@ -180,14 +193,14 @@ def relative_pose(o_i, R_i, o_j, R_j, o_ij, R_ij):
             R_ij[a, b] = R_i[0, a] * R_j[0, b] + R_i[1, a] * R_j[1, b] + R_i[2, a] * R_j[2, b]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def own_value_grad_hess(params, X, exponent, grad, hess):
     """G(X) with X in the element's own frame: no rotation needed (element i)."""
     F = shape_function_grad_hess(params, X[0], X[1], X[2], grad, hess)
     return common_exponent_transform(F, grad, hess, exponent)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def framed_value_grad_hess(params, origin, rot, X, exponent, g_own, h_own, grad, hess):
     """G(X) of an element posed (origin, rot) in the frame of X: grad = R g, hess = R H R^T."""
     x, y, z = to_own_frame(origin, rot, X)
@@ -261,7 +274,7 @@ def solve_augmented_4x4(system):
     return smallest_pivot / largest
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, mu, system):
     """Scaled Eq. 13 in system (4, 5) for the unknowns (dX / scale, dlambda); returns max |M|.
 
@@ -285,7 +298,7 @@ def fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, mu,
     return largest
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale):
     """|r|^2 and max |r| of the scaled residual of Eq. 12."""
     l2 = lam * lam
@@ -300,6 +313,22 @@ def residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale):
 
 
 # ------------------------------------------------------------------------- Newton
+
+
+@njit(cache=True, inline="always")
+def taylor_step(G, grad, hess, d0, d1, d2):
+    """Second-order model of G at X + d from (G, grad, hess) at X; grad becomes grad + hess d.
+
+    Returns G + grad . d + d . hess d / 2 (grad before the update).
+    """
+    h0 = hess[0, 0] * d0 + hess[0, 1] * d1 + hess[0, 2] * d2
+    h1 = hess[1, 0] * d0 + hess[1, 1] * d1 + hess[1, 2] * d2
+    h2 = hess[2, 0] * d0 + hess[2, 1] * d1 + hess[2, 2] * d2
+    value = G + grad[0] * d0 + grad[1] * d1 + grad[2] * d2 + 0.5 * (h0 * d0 + h1 * d1 + h2 * d2)
+    grad[0] += h0
+    grad[1] += h1
+    grad[2] += h2
+    return value
 
 
 @njit(cache=True)
@@ -324,9 +353,11 @@ def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
     merit, worst = residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale)
     if worst < tolerance:
         return True, 0, lam, G_i, G_j
+    predicted_step = PREDICTED_STEP_FACTOR * math.sqrt(tolerance)
     for iteration in range(1, max_iterations + 1):
         largest = fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, 0.0, system)
-        if solve_augmented_4x4(system) < SINGULAR_PIVOT:
+        regularised = solve_augmented_4x4(system) < SINGULAR_PIVOT
+        if regularised:
             # flat on flat: tangential curvature ~ 0; damp the position block
             fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, REGULARISATION * largest, system)
             solve_augmented_4x4(system)
@@ -337,6 +368,16 @@ def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
         step = math.sqrt(du0 * du0 + du1 * du1 + du2 * du2)
         if not (step < math.inf and abs(dlam) < math.inf):
             return False, iteration, lam, G_i, G_j
+        if not regularised and step <= predicted_step and abs(dlam) <= predicted_step * abs(lam):
+            # Newton converges quadratically: after this step the residual is O(step^2),
+            # below tolerance, so take it and move G, grad along their Taylor model
+            # instead of evaluating the shapes again (the last evaluation of a warm solve)
+            G_i = taylor_step(G_i, grad_i, hess_i, scale * du0, scale * du1, scale * du2)
+            G_j = taylor_step(G_j, grad_j, hess_j, scale * du0, scale * du1, scale * du2)
+            X[0] += scale * du0
+            X[1] += scale * du1
+            X[2] += scale * du2
+            return True, iteration, lam + dlam, G_i, G_j
         if step > STEP_CAP:
             f = STEP_CAP / step
             du0 *= f
@@ -468,7 +509,7 @@ def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad):
     for iteration in range(SURFACE_MAX_ITERATIONS):
         F = shape_function_grad(params, x0 + t * nx, y0 + t * ny, z0 + t * nz, grad)
         h = max(F + 1.0, DENSITY_FLOOR)
-        root = h**inv_n1
+        root = blockiness_root(h, params[6])
         slope = inv_n1 * root / h * (grad[0] * nx + grad[1] * ny + grad[2] * nz)
         if slope == 0.0:
             return t, False

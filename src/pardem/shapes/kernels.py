@@ -17,6 +17,10 @@ overflows, at |x/a| ~ 10^(300/n1)). When an exponent is an integer (``e == floor
 its power is computed by repeated squaring instead of pow (a branch inside each kernel;
 see benchmarks/bench_kernels.py for the measured saving). The private ``_``-prefixed
 kernels take ``use_int`` so tests and benchmarks can force the general pow path.
+With n1 == n2 (most particles) h = X^n + Y^n + Z^n is separable: the ``_separable_*``
+kernels skip the in-plane scaling and nested power (Hessian diagonal); the ``_nested_*``
+kernels serve n1 != n2. The small kernels are ``inline="always"``: as separate calls
+their argument passing cost several times the separable arithmetic.
 """
 from __future__ import annotations
 
@@ -27,7 +31,7 @@ from numba import njit
 _MAX_INT_EXPONENT = 64.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _int_power(t, n):
     """t**n for an integer n >= 0 by binary exponentiation (no exp/log)."""
     result = 1.0
@@ -39,7 +43,7 @@ def _int_power(t, n):
     return result
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _power(t, e, use_int):
     """t**e for t >= 0; by multiplication when e is a small non-negative integer."""
     if use_int and e == math.floor(e) and 0.0 <= e <= _MAX_INT_EXPONENT:
@@ -47,7 +51,7 @@ def _power(t, e, use_int):
     return t**e
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _octant_axis(coordinate, r_plus, r_minus):
     """Semi-axis of a poly-superquadric octant (seed Eqs. 3-11): r+ for coordinate >= 0."""
     return r_plus if coordinate >= 0.0 else r_minus
@@ -73,7 +77,7 @@ def _scaled_plane(X, Y, n2, use_int):
 
 
 @njit(cache=True)
-def _homogeneous_value(X, Y, Z, n1, n2, use_int):
+def _nested_value(X, Y, Z, n1, n2, use_int):
     """h = (X^n2 + Y^n2)^(n1/n2) + Z^n1 = F + 1 (seed Eq. 1) for X, Y, Z >= 0."""
     m, tx, ty, px, py = _scaled_plane(X, Y, n2, use_int)
     u = px * tx * tx + py * ty * ty
@@ -81,7 +85,7 @@ def _homogeneous_value(X, Y, Z, n1, n2, use_int):
 
 
 @njit(cache=True)
-def _homogeneous_grad(X, Y, Z, n1, n2, use_int, dh):
+def _nested_grad(X, Y, Z, n1, n2, use_int, dh):
     """h(X, Y, Z) (seed Eq. 1, F + 1) and its gradient in (X, Y, Z) written to dh.
 
     dh/dX = n1 u^(n1/n2 - 1) X^(n2-1), evaluated as n1 m^(n1-1) u'^(k-1) tx^(n2-1)
@@ -101,7 +105,7 @@ def _homogeneous_grad(X, Y, Z, n1, n2, use_int, dh):
 
 
 @njit(cache=True)
-def _homogeneous_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h):
+def _nested_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h):
     """h(X, Y, Z) (seed Eq. 1, F + 1), gradient dh and Hessian d2h in (X, Y, Z).
 
     With k = n1/n2, u = X^n2 + Y^n2:
@@ -137,7 +141,75 @@ def _homogeneous_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h):
     return mn1 * m * uk1 * u + zn1 * Z
 
 
-@njit(cache=True)
+# n1 == n2 (the common case): h = X^n + Y^n + Z^n is separable, with a diagonal Hessian;
+# no nested power and no in-plane scaling (the "separable" kernels below).
+
+
+@njit(cache=True, inline="always")
+def _separable_value(X, Y, Z, n, use_int):
+    """h = X^n + Y^n + Z^n (seed Eq. 1 with n1 = n2 = n) for X, Y, Z >= 0."""
+    return _power(X, n, use_int) + _power(Y, n, use_int) + _power(Z, n, use_int)
+
+
+@njit(cache=True, inline="always")
+def _separable_grad(X, Y, Z, n, use_int, dh):
+    """h = X^n + Y^n + Z^n and dh = n (X^(n-1), Y^(n-1), Z^(n-1))."""
+    xn1 = _power(X, n - 2.0, use_int) * X
+    yn1 = _power(Y, n - 2.0, use_int) * Y
+    zn1 = _power(Z, n - 2.0, use_int) * Z
+    dh[0] = n * xn1
+    dh[1] = n * yn1
+    dh[2] = n * zn1
+    return xn1 * X + yn1 * Y + zn1 * Z
+
+
+@njit(cache=True, inline="always")
+def _separable_grad_hess(X, Y, Z, n, use_int, dh, d2h):
+    """h = X^n + Y^n + Z^n, its gradient and its (diagonal) Hessian n (n-1) X^(n-2)."""
+    xn2 = _power(X, n - 2.0, use_int)
+    yn2 = _power(Y, n - 2.0, use_int)
+    zn2 = _power(Z, n - 2.0, use_int)
+    curvature = n * (n - 1.0)
+    dh[0] = n * xn2 * X
+    dh[1] = n * yn2 * Y
+    dh[2] = n * zn2 * Z
+    d2h[0, 0] = curvature * xn2
+    d2h[1, 1] = curvature * yn2
+    d2h[2, 2] = curvature * zn2
+    d2h[0, 1] = 0.0
+    d2h[1, 0] = 0.0
+    d2h[0, 2] = 0.0
+    d2h[2, 0] = 0.0
+    d2h[1, 2] = 0.0
+    d2h[2, 1] = 0.0
+    return (xn2 * X) * X + (yn2 * Y) * Y + (zn2 * Z) * Z
+
+
+@njit(cache=True, inline="always")
+def _homogeneous_value(X, Y, Z, n1, n2, use_int):
+    """h = F + 1 (seed Eq. 1): separable when n1 == n2, nested otherwise."""
+    if n1 == n2:
+        return _separable_value(X, Y, Z, n1, use_int)
+    return _nested_value(X, Y, Z, n1, n2, use_int)
+
+
+@njit(cache=True, inline="always")
+def _homogeneous_grad(X, Y, Z, n1, n2, use_int, dh):
+    """h = F + 1 and its gradient in (X, Y, Z): separable when n1 == n2, nested otherwise."""
+    if n1 == n2:
+        return _separable_grad(X, Y, Z, n1, use_int, dh)
+    return _nested_grad(X, Y, Z, n1, n2, use_int, dh)
+
+
+@njit(cache=True, inline="always")
+def _homogeneous_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h):
+    """h = F + 1, gradient and Hessian in (X, Y, Z): separable when n1 == n2, nested otherwise."""
+    if n1 == n2:
+        return _separable_grad_hess(X, Y, Z, n1, use_int, dh, d2h)
+    return _nested_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h)
+
+
+@njit(cache=True, inline="always")
 def _to_own_frame_derivatives(ex, ey, ez, grad, hess):
     """Chain rule X = |x|/a: d/dx = (sign(x)/a) d/dX, applied in place."""
     grad[0] *= ex
@@ -154,7 +226,7 @@ def _to_own_frame_derivatives(ex, ey, ez, grad, hess):
     hess[2, 1] = hess[1, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _shape_function(p, x, y, z, use_int):
     a = _octant_axis(x, p[0], p[1])
     b = _octant_axis(y, p[2], p[3])
@@ -162,7 +234,7 @@ def _shape_function(p, x, y, z, use_int):
     return _homogeneous_value(abs(x) / a, abs(y) / b, abs(z) / c, p[6], p[7], use_int) - 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _shape_function_grad(p, x, y, z, grad, use_int):
     a = _octant_axis(x, p[0], p[1])
     b = _octant_axis(y, p[2], p[3])
@@ -174,7 +246,7 @@ def _shape_function_grad(p, x, y, z, grad, use_int):
     return h - 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _shape_function_grad_hess(p, x, y, z, grad, hess, use_int):
     a = _octant_axis(x, p[0], p[1])
     b = _octant_axis(y, p[2], p[3])
