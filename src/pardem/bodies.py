@@ -20,7 +20,7 @@ from pardem.shapes.table import ShapeTable
 # The per-body arrays that travel with a body between ranks (migration, ghosts).
 STATE_ARRAYS = ("id", "shape", "material", "position", "velocity", "quaternion",
                 "angular_momentum", "mass", "inv_mass", "inv_inertia", "force", "torque",
-                "predicted_velocity", "predicted_angular_velocity")
+                "predicted_velocity", "predicted_angular_velocity", "position_at_build")
 
 
 @dataclass
@@ -44,12 +44,15 @@ class Bodies:
     torque: np.ndarray = None     # (N, 3)
     predicted_velocity: np.ndarray = None          # (N, 3) v(t + dt), for the contact laws
     predicted_angular_velocity: np.ndarray = None  # (N, 3) world
+    # (N, 3) position at the latest neighbour-list build: a restart rebuilds from it
+    position_at_build: np.ndarray = None
     n_owned: int = -1
     angular_velocity: np.ndarray = field(init=False)  # world, derived from L
 
     def __post_init__(self) -> None:
         n = len(self.id)
-        for name in ("force", "torque", "predicted_velocity", "predicted_angular_velocity"):
+        for name in ("force", "torque", "predicted_velocity", "predicted_angular_velocity",
+                     "position_at_build"):
             if getattr(self, name) is None:
                 setattr(self, name, np.zeros((n, 3)))
         if self.n_owned < 0:

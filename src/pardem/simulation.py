@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,8 +33,12 @@ from pardem.forces.sweep import (N_STATS, STAT_CONTACTS, STAT_ELASTIC_ENERGY,
                                  STAT_WORST_I, STAT_WORST_J, new_stats, select_sweeps)
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
+from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
 from pardem.shapes.table import ShapeTable
+
+if TYPE_CHECKING:
+    from pardem.io.checkpoint import Checkpoint
 
 # Blow-up detection (documented in the README): a run stops with exit 1 when
 MAX_OVERLAP_FRACTION = 0.3   # an overlap exceeds this x the smaller equal-volume radius,
@@ -55,6 +60,7 @@ class PrincipalElementTable:
     shape_elem_start: np.ndarray
     shape_bound_radius: np.ndarray
     elem_reach: np.ndarray  # farthest surface point of the element from the body's centre
+    elem_centred_sphere: np.ndarray  # (E,) int64: a sphere whose centre is the body's
 
 
     @classmethod
@@ -75,7 +81,15 @@ class PrincipalElementTable:
                    np.ascontiguousarray(table.elem_box_hi),
                    np.ascontiguousarray(table.shape_elem_start),
                    np.ascontiguousarray(table.shape_bound_radius),
-                   np.linalg.norm(table.elem_offset, axis=1) + table.elem_bound_radius)
+                   np.linalg.norm(table.elem_offset, axis=1) + table.elem_bound_radius,
+                   np.array([_is_centred_sphere(p, o) for p, o in
+                             zip(table.elem_params, table.elem_offset)], dtype=np.int64))
+
+
+def _is_centred_sphere(params: np.ndarray, offset: np.ndarray) -> bool:
+    """A sphere element (n1 = n2 = 2, equal semi-axes) centred on its body's centroid."""
+    return bool(params[6] == 2.0 and params[7] == 2.0 and np.all(params[:6] == params[0])
+                and not np.any(offset))
 
 
 def _matrix(q: np.ndarray) -> np.ndarray:
@@ -104,6 +118,56 @@ class Simulation:
 
     def __init__(self, scene: Scene, dt: float | None = None, comm=None):
         """comm: an mpi4py communicator for a decomposed run (None or one rank: serial)."""
+        self._set_up(scene, dt)
+        everything = self._create_bodies()
+        lo, hi = domain_extent(scene, self._axis, everything.position,
+                               self.table.shape_bound_radius[everything.shape])
+        self.domain = Domain(comm, self._axis, lo, hi, self._halo, scene.file)
+        owned = self.domain.keep_owned(everything.arrays())
+        self.bodies = Bodies.from_arrays(owned, len(owned["id"]))
+        self._predict()
+        self._rebuild()
+        self._compute_forces()
+
+    @classmethod
+    def from_checkpoint(cls, scene: Scene, checkpoint: Checkpoint, comm=None) -> Simulation:
+        """The run a checkpoint (io.checkpoint.read_checkpoint) was taken of, on `comm`'s
+        ranks (any number): equal slabs, or the stored ones when the rank count matches.
+        Neighbour lists are rebuilt from the positions at the last build, so the pair
+        list, and hence the continuation, is the uninterrupted run's bit for bit; the
+        stored forces and predicted velocities spare a force evaluation."""
+        sim = cls.__new__(cls)
+        sim._set_up(scene, checkpoint.dt)
+        checkpoint.check_matches(sim.shape_names, sim.table.shape_volume, sim.material_names,
+                                 len(sim.walls))
+        stored = checkpoint.bodies
+        bounds = checkpoint.slab_bounds
+        same_axis = checkpoint.axis == sim._axis
+        lo, hi = (bounds[0], bounds[-1]) if same_axis else domain_extent(
+            scene, sim._axis, stored["position_at_build"],
+            sim.table.shape_bound_radius[stored["shape"]])
+        sim.domain = Domain(comm, sim._axis, float(lo), float(hi), sim._halo, scene.file)
+        if same_axis and sim.domain.ranks == len(bounds) - 1:
+            sim.domain.decomposition = SlabDecomposition(sim._axis, bounds)
+        # Owners, ghosts and pairs as at the last build: from the positions then.
+        at_build = dict(stored, position=stored["position_at_build"].copy())  # not an alias
+        owned = sim.domain.keep_owned(at_build)
+        sim.bodies = Bodies.from_arrays(owned, len(owned["id"]))
+        sim.pair_history = checkpoint.pair_history.involving(owned["id"], sides=2)
+        sim.wall_history = checkpoint.wall_history.involving(owned["id"], sides=1)
+        sim._rebuild()
+        rows = np.searchsorted(stored["id"], sim.bodies.id)  # stored rows are sorted by id
+        sim.bodies.position[:] = stored["position"][rows]
+        sim.step_index = checkpoint.step
+        sim.time = checkpoint.time
+        sim.stats.total_solver_failures = checkpoint.solver_failures if sim.domain.rank == 0 else 0
+        sim.stats.rebuilds = checkpoint.rebuilds
+        sim._peak_kinetic = checkpoint.peak_kinetic
+        sim._reference_energy = checkpoint.reference_energy
+        return sim
+
+    def _set_up(self, scene: Scene, dt: float | None) -> None:
+        """Everything but the bodies and the domain: tables, materials, walls, counters."""
         self.scene = scene
         self.dt = float(dt if dt is not None else choose_time_step(scene).dt)
         self.shape_names = scene.shape_names
@@ -132,17 +196,8 @@ class Simulation:
         self._reference_energy: float | None = None
         self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0,
                         "communication": 0.0}
-        everything = self._create_bodies()
-        axis = "xyz".index(scene.simulation.decomposition_axis)
-        bound = self.table.shape_bound_radius
-        halo = 2.0 * float(bound.max()) + self.skin
-        lo, hi = domain_extent(scene, axis, everything.position, bound[everything.shape])
-        self.domain = Domain(comm, axis, lo, hi, halo, scene.file)
-        owned = self.domain.keep_owned(everything.arrays())
-        self.bodies = Bodies.from_arrays(owned, len(owned["id"]))
-        self._predict()
-        self._rebuild()
-        self._compute_forces()
+        self._axis = "xyz".index(scene.simulation.decomposition_axis)
+        self._halo = 2.0 * float(self.table.shape_bound_radius.max()) + self.skin
 
     # ------------------------------------------------------------------ set-up
 
@@ -261,9 +316,14 @@ class Simulation:
         self.pair_history = self.pair_history.carry(keys)
         self.wall_candidates, wall_keys = self._wall_candidates(bound)
         self.wall_history = self.wall_history.carry(wall_keys)
-        self.position_at_build = b.position[:b.n_owned].copy()
+        b.position_at_build[:] = b.position
         self.stats.rebuilds += 1
         self.timings["neighbours"] += time.perf_counter() - started
+
+    @property
+    def position_at_build(self) -> np.ndarray:
+        """Owned bodies' positions at the latest neighbour-list build, (n_owned, 3)."""
+        return self.bodies.position_at_build[:self.bodies.n_owned]
 
     def _wall_candidates(self, bound: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(row, element, wall) of every element of a body whose bounding sphere is within
@@ -302,7 +362,7 @@ class Simulation:
         self._pair_sweep(self.pairs, b.position, b.quaternion, v, w,
                          b.mass, b.material, e.elem_params, e.elem_offset, e.elem_quat,
                          e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, e.elem_reach,
-                         self.separation_budget, self.pair_e_star,
+                         e.elem_centred_sphere, self.separation_budget, self.pair_e_star,
                          self.pair_interaction, self.pair_history.floats,
                          self.pair_history.ints, self.tolerance, self.max_iterations,
                          self.morph_steps, self.distance_min_blockiness, self.dt,
@@ -480,22 +540,31 @@ def total_steps(scene: Scene, dt: float) -> int:
 
 def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Simulation:
     """`pardem run`: simulate the scene to its end on every rank of COMM_WORLD, writing
-    frames to `out` (collective HDF5: each rank writes its own bodies)."""
+    frames to `out` (collective HDF5: each rank writes its own bodies) and checkpoints
+    to `<out>.restart.h5`; with `restart`, continue from that checkpoint, writing the
+    frames after its time."""
     from mpi4py import MPI
 
     from pardem.cli.progress import Progress
+    from pardem.io.checkpoint import checkpoint_path_for, read_checkpoint, write_checkpoint
     from pardem.io.frames import FrameWriter
 
-    if restart is not None:
-        raise RunError("pardem run --restart: checkpoint/restart is not implemented yet")
     comm = MPI.COMM_WORLD
     say = console.info if console is not None else (lambda line: None)
     started = time.perf_counter()
-    sim = Simulation(scene, comm=comm)
+    if restart is not None:
+        sim = Simulation.from_checkpoint(scene, read_checkpoint(restart), comm=comm)
+        say(f"pardem: restarting from {restart} at step {sim.step_index} "
+            f"(t = {sim.time:.6g} s)")
+    else:
+        sim = Simulation(scene, comm=comm)
     steps = total_steps(scene, sim.dt)
     output_every = max(1, int(round(scene.simulation.output_every / sim.dt)))
     balance_every = (int(round(scene.simulation.balance_every / sim.dt))
                      if scene.simulation.balance_every > 0 and comm.size > 1 else 0)
+    checkpoint_every = (max(1, int(round(scene.simulation.checkpoint_every / sim.dt)))
+                        if scene.simulation.checkpoint_every > 0 else 0)
+    checkpoint_path = checkpoint_path_for(out)
     n_bodies = int(sim.domain.sum(np.array([float(sim.bodies.n_owned)]))[0])
     say(f"pardem: {n_bodies} bodies, {len(sim.shape_names)} shape(s), "
         f"{len(sim.walls)} wall(s); dt = {sim.dt:.4g} s, {steps} steps, a frame every "
@@ -518,11 +587,13 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
             float(imbalance), failures)
 
     with FrameWriter(out, comm, scene, sim.table, sim.dt) as writer:
-        write(writer)
+        if restart is None:  # a restart's frame at its start is in the earlier output
+            write(writer)
         while sim.step_index < steps:
             next_stop = min(steps, (sim.step_index // output_every + 1) * output_every)
-            if balance_every:
-                next_stop = min(next_stop, (sim.step_index // balance_every + 1) * balance_every)
+            for every in (balance_every, checkpoint_every):
+                if every:
+                    next_stop = min(next_stop, (sim.step_index // every + 1) * every)
             sim.step(next_stop - sim.step_index)
             if balance_every and sim.step_index % balance_every == 0:
                 before = sim.balance()
@@ -537,6 +608,11 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
                 cost_at_frame = sim.timings["forces"]
                 imbalance = float(costs.max() / costs.mean()) if costs.mean() > 0 else 1.0
                 write(writer)
+            if checkpoint_every and sim.step_index % checkpoint_every == 0 \
+                    and sim.step_index < steps:  # the last one follows the loop
+                write_checkpoint(checkpoint_path, sim)
+        if checkpoint_every:
+            write_checkpoint(checkpoint_path, sim)
     contacts = sim.contact_count()
     failures = int(sim.domain.sum(np.array([float(sim.stats.total_solver_failures)]))[0])
     progress.finish(sim.step_index, sim.time, contacts, failures)

@@ -166,3 +166,27 @@ def test_kick_drift_is_time_reversible():
     assert np.allclose(-vel, start[1], atol=1e-10)
     assert np.allclose(quat, start[2], atol=1e-10)
     assert np.allclose(-l_w, start[3], atol=1e-10)
+
+
+def test_spherical_top_fast_path_is_the_exact_rotation_about_L():
+    from scipy.spatial.transform import Rotation
+
+    from pardem.dynamics.integrator import rotate_free, rotate_spherical_top
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q = rng.standard_normal(4)
+        q /= np.linalg.norm(q)
+        momentum = rng.standard_normal(3)
+        dt, inv_moment = 0.01, 2.5
+        fast = q.copy()
+        rotate_spherical_top(fast, momentum, inv_moment, dt)
+        exact = Rotation.from_rotvec(momentum * inv_moment * dt) * Rotation.from_quat(
+            [q[1], q[2], q[3], q[0]])
+        np.testing.assert_allclose(Rotation.from_quat([fast[1], fast[2], fast[3], fast[0]])
+                                   .as_matrix(), exact.as_matrix(), atol=1e-14)
+        # NO_SQUISH agrees to its splitting error, O(dt^3)
+        general = q.copy()
+        rotate_free(general, momentum, np.full(3, inv_moment), dt)
+        angle = np.linalg.norm(momentum) * inv_moment * dt
+        assert min(np.abs(general - fast).max(), np.abs(general + fast).max()) < angle**3

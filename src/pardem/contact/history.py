@@ -97,6 +97,15 @@ class ContactHistory:
         """Global id of body i (side 0) or body j (side 1) of each row."""
         return self.keys[:, side] >> ELEMENT_BITS
 
+    def involving(self, body_ids: np.ndarray, sides: int) -> "ContactHistory":
+        """Rows with a body of body_ids on one of their first `sides` key columns (2 for
+        pair history, 1 for wall history, whose second column is the wall)."""
+        body_ids = np.asarray(body_ids, dtype=np.int64)
+        keep = np.isin(self.body_ids(0), body_ids)
+        if sides == 2:
+            keep |= np.isin(self.body_ids(1), body_ids)
+        return ContactHistory(self.keys[keep], self.floats[keep], self.ints[keep])
+
     def pack(self, body_ids: np.ndarray) -> "ContactHistory":
         """Rows whose canonical first body is in body_ids (they travel with that body)."""
         mask = np.isin(self.body_ids(0), np.asarray(body_ids, dtype=np.int64))

@@ -68,6 +68,41 @@ def rotate_free(q, angular_momentum, inv_inertia, dt):
     quat_normalize(q)
 
 
+# Moments equal to this relative tolerance count as a spherical top: the rotation
+# error of that approximation is of the same relative size.
+SPHERICAL_TOP_TOLERANCE = 1e-12
+
+
+@njit(cache=True, inline="always")
+def _is_spherical_top(inv_inertia):
+    low = min(inv_inertia[0], min(inv_inertia[1], inv_inertia[2]))
+    high = max(inv_inertia[0], max(inv_inertia[1], inv_inertia[2]))
+    return high - low <= SPHERICAL_TOP_TOLERANCE * high
+
+
+@njit(cache=True)
+def rotate_spherical_top(q, angular_momentum, inv_moment, dt):
+    """Exact free rotation of a body with three equal principal moments (a sphere, a
+    cube-like superquadric): it turns at the constant omega = L / I about the fixed world
+    axis L, so q <- exp(omega dt / 2) (x) q in one step instead of NO_SQUISH's five."""
+    wx = angular_momentum[0] * inv_moment
+    wy = angular_momentum[1] * inv_moment
+    wz = angular_momentum[2] * inv_moment
+    rate = np.sqrt(wx * wx + wy * wy + wz * wz)
+    if rate == 0.0:
+        return
+    half = 0.5 * rate * dt
+    c = np.cos(half)
+    s = np.sin(half) / rate
+    ax, ay, az = s * wx, s * wy, s * wz
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    q[0] = c * w - ax * x - ay * y - az * z
+    q[1] = c * x + ax * w + ay * z - az * y
+    q[2] = c * y - ax * z + ay * w + az * x
+    q[3] = c * z + ax * y - ay * x + az * w
+    quat_normalize(q)
+
+
 @njit(cache=True)
 def kick(velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick):
     """Half-step kick over all rows: v += (F/m + g) dt_kick, L += torque dt_kick.
@@ -91,7 +126,10 @@ def drift_rotate(position, velocity, quaternion, angular_momentum, inv_inertia, 
             continue
         for k in range(3):
             position[b, k] += velocity[b, k] * dt
-        rotate_free(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
+        if _is_spherical_top(inv_inertia[b]):
+            rotate_spherical_top(quaternion[b], angular_momentum[b], inv_inertia[b, 0], dt)
+        else:
+            rotate_free(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
 
 
 @njit(cache=True)

@@ -10,16 +10,18 @@ same, bit for bit, whatever rows or ranks the bodies live on.
 Bodies are posed by their PRINCIPAL quaternion (dynamics.integrator); the element table
 passed here is expressed in the principal frame (simulation.principal_element_table).
 
-Specialisation: the sweep bodies are inlined with literal flags into four entry points
-each (normal only, + friction, + rolling, all), so a scene without a term never
-evaluates it (forces.pair does the same for one contact).
+Specialisation: four entry points each (normal only, + friction, + rolling, all) call
+one sweep body with constant flags, so a scene without a term never evaluates it; the
+wall sweep and forces.pair are inlined with the flags as literals. Two spheres centred
+on their bodies skip the rotations, the box test and the Newton solve (closed form).
 """
 import numpy as np
 from numba import njit
 
 from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
-                                   element_pose, solve_element_pair, to_own_frame)
+                                   element_pose, solve_element_pair, sphere_contact,
+                                   to_own_frame)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.contact.walls import element_wall_contact
 from pardem.forces.normal import hertz_elastic_force
@@ -98,10 +100,10 @@ def _clear_tangential(history_floats, k):
     history_floats[k, 2] = 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_quat, elem_equal_radius,
-                elem_box_lo, elem_box_hi, elem_reach, use_gap, pair_e_star, pair_interaction, history_floats,
+                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats,
                 history_ints, tolerance, max_iterations, morph_steps,
                 distance_min_blockiness, dt, clip_attraction, force, torque, stats,
                 with_tangential, with_rolling):
@@ -139,64 +141,75 @@ def _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_ma
                 stats[STAT_SKIPPED] += 1.0
                 continue
             history_floats[k, GAP] = 0.0
-        quat_to_matrix(quaternion[bi], body_rot_i)
-        quat_to_matrix(quaternion[bj], body_rot_j)
-        quat_to_matrix(elem_quat[ei], elem_rot)
-        pose_element_box(body_rot_i, position[bi], elem_rot, elem_offset[ei], elem_box_lo[ei],
-                         elem_box_hi[ei], rot_i, origin_i, centre_i, half_i)
-        quat_to_matrix(elem_quat[ej], elem_rot)
-        pose_element_box(body_rot_j, position[bj], elem_rot, elem_offset[ej], elem_box_lo[ej],
-                         elem_box_hi[ej], rot_j, origin_j, centre_j, half_j)
-        for d in range(3):
-            centre_gap[d] = centre_j[d] - centre_i[d]
-        axis = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap,
-                                   history_ints[k, AXIS])
-        history_ints[k, AXIS] = axis
-        if axis != NO_AXIS:
-            history_ints[k, TOUCHING] = 0
-            _clear_tangential(history_floats, k)
+        if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
+            # two spheres at their bodies' centres: the exact contact in closed form, no
+            # rotation, box test or Newton solve; when apart the gap itself is the budget
+            overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
+                                     elem_params[ej, 0], normal, point)
+            if overlap <= 0.0:
+                history_ints[k, TOUCHING] = 0
+                _clear_tangential(history_floats, k)
+                history_floats[k, GAP] = -overlap
+                continue
+        else:
+            quat_to_matrix(quaternion[bi], body_rot_i)
+            quat_to_matrix(quaternion[bj], body_rot_j)
+            quat_to_matrix(elem_quat[ei], elem_rot)
+            pose_element_box(body_rot_i, position[bi], elem_rot, elem_offset[ei], elem_box_lo[ei],
+                             elem_box_hi[ei], rot_i, origin_i, centre_i, half_i)
+            quat_to_matrix(elem_quat[ej], elem_rot)
+            pose_element_box(body_rot_j, position[bj], elem_rot, elem_offset[ej], elem_box_lo[ej],
+                             elem_box_hi[ej], rot_j, origin_j, centre_j, half_j)
             for d in range(3):
-                centre_gap[d] = origin_j[d] - origin_i[d]
-            length = np.sqrt(centre_gap[0] ** 2 + centre_gap[1] ** 2 + centre_gap[2] ** 2)
-            if length > 0.0:
+                centre_gap[d] = centre_j[d] - centre_i[d]
+            axis = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap,
+                                       history_ints[k, AXIS])
+            history_ints[k, AXIS] = axis
+            if axis != NO_AXIS:
+                history_ints[k, TOUCHING] = 0
+                _clear_tangential(history_floats, k)
+                for d in range(3):
+                    centre_gap[d] = origin_j[d] - origin_i[d]
+                length = np.sqrt(centre_gap[0] ** 2 + centre_gap[1] ** 2 + centre_gap[2] ** 2)
+                if length > 0.0:
+                    history_floats[k, GAP] = max(0.0, separation_lower_bound(
+                        elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
+                        centre_gap[0] / length, centre_gap[1] / length, centre_gap[2] / length,
+                        own))
+                continue
+            warm = history_ints[k, WARM_VALID] != 0
+            if warm:
+                for d in range(3):
+                    midway[d] = (position[bi, d] + body_rot_i[d, 0] * history_floats[k, 3]
+                                 + body_rot_i[d, 1] * history_floats[k, 4]
+                                 + body_rot_i[d, 2] * history_floats[k, 5])
+            overlap, status, iterations, lam = solve_element_pair(
+                elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
+                elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
+                midway, history_floats[k, LAMBDA], warm, tolerance, max_iterations, morph_steps,
+                distance_min_blockiness, normal, point, work, system, morph)
+            stats[STAT_SOLVES] += 1.0
+            stats[STAT_ITERATIONS] += iterations
+            if status != STATUS_CONVERGED and status != STATUS_RETRY_CONVERGED:
+                stats[STAT_FAILURES] += 1.0
+                if stats[STAT_FAILED_I] < 0.0:
+                    stats[STAT_FAILED_I] = bi
+                    stats[STAT_FAILED_J] = bj
+                history_ints[k, WARM_VALID] = 0
+            else:
+                x, y, z = to_own_frame(position[bi], body_rot_i, midway)
+                history_floats[k, 3] = x
+                history_floats[k, 4] = y
+                history_floats[k, 5] = z
+                history_floats[k, LAMBDA] = lam
+                history_ints[k, WARM_VALID] = 1
+            if overlap <= 0.0:
+                history_ints[k, TOUCHING] = 0
+                _clear_tangential(history_floats, k)
                 history_floats[k, GAP] = max(0.0, separation_lower_bound(
                     elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
-                    centre_gap[0] / length, centre_gap[1] / length, centre_gap[2] / length,
-                    own))
-            continue
-        warm = history_ints[k, WARM_VALID] != 0
-        if warm:
-            for d in range(3):
-                midway[d] = (position[bi, d] + body_rot_i[d, 0] * history_floats[k, 3]
-                             + body_rot_i[d, 1] * history_floats[k, 4]
-                             + body_rot_i[d, 2] * history_floats[k, 5])
-        overlap, status, iterations, lam = solve_element_pair(
-            elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
-            elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
-            midway, history_floats[k, LAMBDA], warm, tolerance, max_iterations, morph_steps,
-            distance_min_blockiness, normal, point, work, system, morph)
-        stats[STAT_SOLVES] += 1.0
-        stats[STAT_ITERATIONS] += iterations
-        if status != STATUS_CONVERGED and status != STATUS_RETRY_CONVERGED:
-            stats[STAT_FAILURES] += 1.0
-            if stats[STAT_FAILED_I] < 0.0:
-                stats[STAT_FAILED_I] = bi
-                stats[STAT_FAILED_J] = bj
-            history_ints[k, WARM_VALID] = 0
-        else:
-            x, y, z = to_own_frame(position[bi], body_rot_i, midway)
-            history_floats[k, 3] = x
-            history_floats[k, 4] = y
-            history_floats[k, 5] = z
-            history_floats[k, LAMBDA] = lam
-            history_ints[k, WARM_VALID] = 1
-        if overlap <= 0.0:
-            history_ints[k, TOUCHING] = 0
-            _clear_tangential(history_floats, k)
-            history_floats[k, GAP] = max(0.0, separation_lower_bound(
-                elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
-                normal[0], normal[1], normal[2], own))
-            continue
+                    normal[0], normal[1], normal[2], own))
+                continue
         history_ints[k, TOUCHING] = 1
         r_i = elem_equal_radius[ei]
         r_j = elem_equal_radius[ej]
@@ -278,13 +291,13 @@ def _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, bo
 def pair_sweep_normal(
         pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats):
     """Element pairs, normal force only (Eqs. 14-15)."""
     _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats, False, False)
 
@@ -293,13 +306,13 @@ def pair_sweep_normal(
 def pair_sweep_friction(
         pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats):
     """Element pairs, normal and tangential forces (Eqs. 14-17)."""
     _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats, True, False)
 
@@ -308,13 +321,13 @@ def pair_sweep_friction(
 def pair_sweep_rolling(
         pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats):
     """Element pairs, normal force and rolling resistance (Eqs. 14, 15, 18)."""
     _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats, False, True)
 
@@ -323,13 +336,13 @@ def pair_sweep_rolling(
 def pair_sweep_full(
         pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats):
     """Element pairs, all terms (Eqs. 14-18)."""
     _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
         elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
         max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
         torque, stats, True, True)
 

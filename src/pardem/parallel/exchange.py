@@ -147,10 +147,7 @@ def _history_routes(history: ContactHistory, body_sides: int, moving_ids_sorted:
 def _kept_history(history: ContactHistory, body_sides: int,
                   owned_ids_sorted: np.ndarray) -> ContactHistory:
     """Rows that still involve a body this rank owns after the migration."""
-    keep = np.isin(history.keys[:, 0] >> ELEMENT_BITS, owned_ids_sorted)
-    if body_sides == 2:
-        keep |= np.isin(history.keys[:, 1] >> ELEMENT_BITS, owned_ids_sorted)
-    return ContactHistory(history.keys[keep], history.floats[keep], history.ints[keep])
+    return history.involving(owned_ids_sorted, body_sides)
 
 
 def _raise_if_outside(comm: MPI.Comm, decomposition: SlabDecomposition, ids: np.ndarray,

@@ -1,0 +1,243 @@
+"""Checkpoint and restart (pardem.io.checkpoint, Simulation.from_checkpoint, pardem run
+--restart): a restart on any rank count continues the uninterrupted run bit for bit, a
+killed checkpoint write leaves the previous checkpoint whole, bad files are refused."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from pardem.io.checkpoint import read_checkpoint, write_checkpoint
+from pardem.io.reader import open_output
+from pardem.scene import parse_scene
+from pardem.simulation import Simulation
+
+# Grains and peanuts (two elements) falling into a box: contacts, wall history and
+# bodies across the x = 0.015 slab boundary of two equal slabs.
+BED = """
+[simulation]
+dt = 1e-5
+steps = 3000
+output_every = 0.005
+checkpoint_every = 0.01
+gravity = [0.0, 0.0, -9.81]
+decomposition_axis = "x"
+[shapes.grain]
+kind = "superquadric"
+semi_axes = [1.0, 1.0, 1.5]
+blockiness = [4.0, 4.0]
+equal_volume_diameter = 0.005
+[shapes.peanut]
+kind = "multi-superquadric"
+elements = [
+  { semi_axes = [1.0, 1.0, 1.0], blockiness = [2.0, 2.0], offset = [-0.7, 0.0, 0.0] },
+  { semi_axes = [1.0, 1.0, 1.0], blockiness = [2.0, 2.0], offset = [0.7, 0.0, 0.0] },
+]
+equal_volume_diameter = 0.005
+[[insert]]
+shape = "grain"
+count = 14
+region = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.04]]
+seed = 1
+velocity = [0.0, 0.0, -1.0]
+[[insert]]
+shape = "peanut"
+count = 12
+region = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.04]]
+seed = 3
+velocity = [0.0, 0.0, -1.0]
+[container]
+box = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.06]]
+"""
+FIRST_LEG = 1500   # steps before the checkpoint
+SECOND_LEG = 1500  # steps after it
+COMPARED = ("id", "position", "velocity", "quaternion", "angular_momentum")
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _by_id(sim: Simulation) -> dict[str, np.ndarray]:
+    b = sim.bodies
+    n = b.n_owned
+    order = np.argsort(b.id[:n])
+    return {name: getattr(b, name)[:n][order] for name in COMPARED}
+
+
+def _assert_same_owned_state(sim: Simulation, reference: Simulation) -> None:
+    """sim's owned bodies equal the reference's bodies of the same ids, bit for bit."""
+    mine, full = _by_id(sim), _by_id(reference)
+    rows = np.searchsorted(full["id"], mine["id"])
+    for name, values in mine.items():
+        np.testing.assert_array_equal(values, full[name][rows], err_msg=name)
+
+
+def _env() -> dict[str, str]:
+    """A subprocess that is not part of the test's MPI job."""
+    return {k: v for k, v in os.environ.items() if k not in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK")}
+
+
+def _pardem(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "pardem", *args], capture_output=True, text=True,
+                          env=_env(), cwd=REPO, timeout=240)
+
+
+def test_a_restart_continues_the_run_bit_for_bit(tmp_path):
+    scene = parse_scene(BED)
+    reference = Simulation(scene)
+    reference.step(FIRST_LEG)
+    write_checkpoint(tmp_path / "bed.restart.h5", reference)
+    restarted = Simulation.from_checkpoint(scene, read_checkpoint(tmp_path / "bed.restart.h5"))
+    assert not (tmp_path / "bed.restart.h5.tmp").exists()
+    assert restarted.step_index == FIRST_LEG and restarted.time == reference.time
+    np.testing.assert_array_equal(restarted.pairs, reference.pairs)
+    reference.step(SECOND_LEG)
+    restarted.step(SECOND_LEG)
+    assert reference.contact_count() >= 10
+    _assert_same_owned_state(restarted, reference)
+    assert restarted.contact_count() == reference.contact_count()
+    assert restarted.stats.rebuilds == reference.stats.rebuilds
+
+
+@pytest.mark.mpi(min_size=2)
+def test_a_two_rank_checkpoint_restarts_on_one_rank_and_on_two(mpi_tmp_path):
+    from mpi4py import MPI
+
+    world = MPI.COMM_WORLD
+    scene = parse_scene(BED)
+    path = mpi_tmp_path / "bed.restart.h5"
+    reference = Simulation(scene, comm=MPI.COMM_SELF)
+    decomposed = Simulation(scene, comm=world)
+    reference.step(FIRST_LEG)
+    decomposed.step(FIRST_LEG)
+    # unequal slabs, which a restart on as many ranks must keep
+    reference.balance()
+    decomposed.balance()
+    assert decomposed.domain.slab_bounds[1] != 0.015  # not the equal split of the box
+    assert world.allreduce(len(decomposed.bodies) - decomposed.bodies.n_owned) > 0
+    write_checkpoint(path, decomposed)
+    checkpoint = read_checkpoint(path)
+    assert checkpoint.ranks == world.size
+    np.testing.assert_array_equal(checkpoint.slab_bounds, decomposed.domain.slab_bounds)
+    on_one = Simulation.from_checkpoint(scene, checkpoint, comm=MPI.COMM_SELF)
+    on_two = Simulation.from_checkpoint(scene, checkpoint, comm=world)
+    np.testing.assert_array_equal(on_two.domain.slab_bounds, decomposed.domain.slab_bounds)
+    for sim in (reference, decomposed, on_one, on_two):
+        sim.step(SECOND_LEG)
+    _assert_same_owned_state(on_one, reference)
+    _assert_same_owned_state(on_two, reference)
+    _assert_same_owned_state(decomposed, reference)
+    assert world.allreduce(on_two.bodies.n_owned) == len(reference.bodies)
+    assert on_two.contact_count() == reference.contact_count() == on_one.contact_count()
+
+
+@pytest.mark.mpi(min_size=2)
+def test_a_one_rank_checkpoint_restarts_on_two_ranks(mpi_tmp_path):
+    from mpi4py import MPI
+
+    world = MPI.COMM_WORLD
+    scene = parse_scene(BED)
+    path = mpi_tmp_path / "bed.restart.h5"
+    reference = Simulation(scene, comm=MPI.COMM_SELF)
+    reference.step(FIRST_LEG)
+    if world.rank == 0:
+        write_checkpoint(path, reference)
+    world.Barrier()
+    checkpoint = read_checkpoint(path)
+    assert checkpoint.ranks == 1
+    restarted = Simulation.from_checkpoint(scene, checkpoint, comm=world)
+    # the scene may change the slabs' axis too
+    across_z = Simulation.from_checkpoint(
+        parse_scene(BED.replace('decomposition_axis = "x"', 'decomposition_axis = "z"')),
+        checkpoint, comm=world)
+    assert restarted.domain.ranks == across_z.domain.ranks == world.size
+    assert across_z.domain.axis == 2
+    for sim in (restarted, across_z):
+        assert world.allreduce(len(sim.bodies) - sim.bodies.n_owned) > 0
+    for sim in (reference, restarted, across_z):
+        sim.step(SECOND_LEG)
+    _assert_same_owned_state(restarted, reference)
+    _assert_same_owned_state(across_z, reference)
+    assert restarted.contact_count() == reference.contact_count() == across_z.contact_count()
+
+
+def _last_frame_by_id(path: Path) -> tuple[int, dict[str, np.ndarray]]:
+    with open_output(path) as output:
+        step = output.frames[-1]
+        frame = output.frame(step)
+        order = np.argsort(frame["id"])
+        return step, {name: np.asarray(frame[name])[order] for name in
+                      ("id", "position", "velocity", "orientation", "angular_velocity")}
+
+
+def test_a_run_killed_while_writing_a_checkpoint_restarts_from_the_previous_one(tmp_path):
+    scene_file = tmp_path / "bed.toml"
+    scene_file.write_text(BED)
+    # SIGKILL between writing the second checkpoint (step 2000) and renaming it into place
+    script = f"""
+import os, signal
+from pardem.io import checkpoint
+from pardem.scene import load_scene
+from pardem.simulation import run
+publish = checkpoint._publish
+written = []
+def publish_then_die_on_the_second(tmp, path):
+    written.append(tmp)
+    if len(written) == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    publish(tmp, path)
+checkpoint._publish = publish_then_die_on_the_second
+run(load_scene({str(scene_file)!r}), {str(tmp_path / 'killed.h5')!r})
+"""
+    killed = subprocess.run([sys.executable, "-c", script], env=_env(), capture_output=True,
+                            text=True, timeout=240)
+    assert killed.returncode == -9, killed.stderr
+    assert (tmp_path / "killed.restart.h5.tmp").exists()
+    assert read_checkpoint(tmp_path / "killed.restart.h5").step == 1000
+    full = _pardem("run", str(scene_file), "--out", str(tmp_path / "full.h5"))
+    assert full.returncode == 0, full.stderr
+    resumed = _pardem("run", str(scene_file), "--restart", str(tmp_path / "killed.restart.h5"),
+                      "--out", str(tmp_path / "resumed.h5"))
+    assert resumed.returncode == 0, resumed.stderr
+    with open_output(tmp_path / "resumed.h5") as output:
+        assert output.frames == list(range(1500, 3001, 500))  # frames after the restart only
+    step, expected = _last_frame_by_id(tmp_path / "full.h5")
+    resumed_step, got = _last_frame_by_id(tmp_path / "resumed.h5")
+    assert resumed_step == step == 3000
+    for name, values in got.items():
+        np.testing.assert_array_equal(values, expected[name], err_msg=name)
+    assert read_checkpoint(tmp_path / "resumed.restart.h5").step == 3000
+
+
+def test_bad_restart_files_are_refused_with_one_line(tmp_path):
+    scene_file = tmp_path / "bed.toml"
+    scene_file.write_text(BED)
+    good = tmp_path / "good.restart.h5"
+    write_checkpoint(good, Simulation(parse_scene(BED)))
+    corrupt = tmp_path / "corrupt.h5"
+    corrupt.write_bytes(b"not HDF5 at all\n" * 64)
+    truncated = tmp_path / "truncated.h5"
+    truncated.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    foreign = tmp_path / "foreign.h5"
+    with h5py.File(foreign, "w") as file:
+        file["data"] = np.arange(3)
+    other_scene = tmp_path / "other.toml"
+    other_scene.write_text(BED.replace("[shapes.peanut]", "[shapes.bean]").replace(
+        'shape = "peanut"', 'shape = "bean"'))
+    cases = [
+        (scene_file, corrupt, f"{corrupt}: not a readable HDF5 file (corrupt or truncated)"),
+        (scene_file, truncated, f"{truncated}: not a readable HDF5 file (corrupt or truncated)"),
+        (scene_file, foreign, f"{foreign}: format: not a pardem checkpoint (no attribute "
+                              "format = 'pardem-checkpoint')"),
+        (other_scene, good, f"{good}: shapes: the checkpoint's shapes ['grain', 'peanut'] are "
+                            "not the scene's ['grain', 'bean']"),
+    ]
+    for scene, restart, line in cases:
+        # -q: without the scene's time-step warning the error is all of stderr
+        result = _pardem("-q", "run", str(scene), "--restart", str(restart), "--out",
+                         str(tmp_path / "o.h5"))
+        assert (result.returncode, result.stderr.strip()) == (2, line)
+        assert not (tmp_path / "o.h5").exists()
