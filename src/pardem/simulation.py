@@ -194,6 +194,8 @@ class Simulation:
         self._wall_stats = new_stats()
         self._peak_kinetic = 0.0
         self._reference_energy: float | None = None
+        self._worst_overlap = 0.0
+        self._worst_overlap_what = ""
         self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0,
                         "communication": 0.0}
         self._axis = "xyz".index(scene.simulation.decomposition_axis)
@@ -412,7 +414,7 @@ class Simulation:
             self.timings["integration"] += time.perf_counter() - started
             moved = needs_rebuild(b.position[:n], self.position_at_build, self.skin)
             started = time.perf_counter()
-            if self.domain.any(moved):
+            if self._agree(moved):
                 self._rebuild()
             else:
                 self.domain.refresh_ghosts(b.arrays())
@@ -478,28 +480,40 @@ class Simulation:
                 f"{fastest}; reduce dt (now {self.dt:.3g} s)")
 
     def _check_overlaps(self, pair_stats: np.ndarray, wall_stats: np.ndarray) -> None:
-        worst = max(pair_stats[STAT_MAX_OVERLAP_RATIO], wall_stats[STAT_MAX_OVERLAP_RATIO])
-        if self.domain.parallel:
-            # agreed on every step so that all ranks stop together
-            worst_anywhere = float(self.domain.max(np.array([worst]))[0])
-        else:
-            worst_anywhere = worst
-        if worst_anywhere <= MAX_OVERLAP_FRACTION:
-            return
-        what = ""
-        if worst > MAX_OVERLAP_FRACTION:
+        """Record this evaluation's deepest overlap; on one rank stop at once, on several
+        the ranks agree on it in the next step's single reduction (`_agree`)."""
+        self._worst_overlap = max(pair_stats[STAT_MAX_OVERLAP_RATIO],
+                                  wall_stats[STAT_MAX_OVERLAP_RATIO])
+        self._worst_overlap_what = ""
+        if self._worst_overlap > MAX_OVERLAP_FRACTION:
             if pair_stats[STAT_MAX_OVERLAP_RATIO] >= wall_stats[STAT_MAX_OVERLAP_RATIO]:
                 i, j = int(pair_stats[STAT_WORST_I]), int(pair_stats[STAT_WORST_J])
-                what = f"particles {self.bodies.id[i]} and {self.bodies.id[j]}"
+                self._worst_overlap_what = (f"particles {self.bodies.id[i]} and "
+                                            f"{self.bodies.id[j]}")
             else:
                 i, w = int(wall_stats[STAT_WORST_I]), -2 - int(wall_stats[STAT_WORST_J])
-                what = f"particle {self.bodies.id[i]} and wall {w}"
-        if self.domain.parallel:
-            what = " / ".join(sorted({t for t in self.domain.comm.allgather(what) if t}))
+                self._worst_overlap_what = f"particle {self.bodies.id[i]} and wall {w}"
+            if not self.domain.parallel:
+                self._raise_overlap(self._worst_overlap, self._worst_overlap_what)
+
+    def _agree(self, moved: bool) -> bool:
+        """One reduction per step: whether any rank must rebuild, and the deepest overlap
+        of the previous evaluation anywhere (stops every rank together). Returns the
+        rebuild decision."""
+        if not self.domain.parallel:
+            return moved
+        agreed = self.domain.max(np.array([1.0 if moved else 0.0, self._worst_overlap]))
+        if agreed[1] > MAX_OVERLAP_FRACTION:
+            what = " / ".join(sorted({t for t in self.domain.comm.allgather(
+                self._worst_overlap_what) if t}))
+            self._raise_overlap(float(agreed[1]), what)
+        return bool(agreed[0] > 0.0)
+
+    def _raise_overlap(self, worst: float, what: str) -> None:
         raise RunError(
             f"blow-up at step {self.step_index} (t = {self.time:.6g} s): overlap of {what} is "
-            f"{worst_anywhere:.2f} x the smaller equal-volume radius (limit "
-            f"{MAX_OVERLAP_FRACTION}); reduce dt (now {self.dt:.3g} s)")
+            f"{worst:.2f} x the smaller equal-volume radius (limit {MAX_OVERLAP_FRACTION}); "
+            f"reduce dt (now {self.dt:.3g} s)")
 
     def balance(self) -> float:
         """Move the slab boundaries so each rank's cost is equal (cost per body: 1 + its

@@ -1,0 +1,66 @@
+"""Blow-up detection: a failing run stops with a RunError naming the step, the cause and
+the particles (exit 1 through the CLI), on every rank at once."""
+import numpy as np
+import pytest
+
+from pardem.errors import RunError
+from pardem.scene import parse_scene
+from pardem.simulation import Simulation
+
+HEAD_ON = """
+[simulation]
+dt = {dt}
+steps = 1
+gravity = [0.0, 0.0, {g}]
+[shapes.ball]
+kind = "superquadric"
+semi_axes = [0.0025, 0.0025, 0.0025]
+blockiness = [2.0, 2.0]
+[[particles]]
+shape = "ball"
+position = [0.0, 0.0, 0.0]
+velocity = [{v}, 0.0, 0.0]
+[[particles]]
+shape = "ball"
+position = [0.0056, 0.0, 0.0]
+velocity = [-{v}, 0.0, 0.0]
+"""
+
+
+def test_overlap_beyond_the_limit_stops_the_run_naming_both_particles():
+    sim = Simulation(parse_scene(HEAD_ON.format(dt=2e-4, g=0.0, v=5.0)))
+    with pytest.raises(RunError, match=r"blow-up at step \d+ .*overlap of particles 0 and 1"):
+        sim.step(20)
+
+
+def test_non_finite_state_stops_the_run_naming_the_particle():
+    sim = Simulation(parse_scene(HEAD_ON.format(dt=1e-6, g=0.0, v=0.1)))
+    sim.bodies.velocity[1, 2] = np.nan
+    with pytest.raises(RunError, match=r"non-finite position or velocity of particle id\(s\) \[1\]"):
+        sim.check_health()
+
+
+def test_energy_gained_without_input_stops_the_run():
+    sim = Simulation(parse_scene(HEAD_ON.format(dt=1e-6, g=-9.81, v=0.1)))
+    sim.check_health()  # reference energy
+    sim.bodies.velocity[0, 0] *= 2.0  # energy appears from nowhere
+    with pytest.raises(RunError, match="mechanical energy rose by"):
+        sim.check_health()
+
+
+def test_a_healthy_impact_passes_the_checks():
+    sim = Simulation(parse_scene(HEAD_ON.format(dt=1e-6, g=0.0, v=0.1)))
+    sim.step(2000)  # through the impact, checked every 100 steps
+    assert sim.stats.total_solver_failures == 0
+
+
+@pytest.mark.mpi(min_size=2)
+def test_blow_up_on_one_rank_stops_every_rank():
+    from mpi4py import MPI
+
+    text = HEAD_ON.format(dt=2e-4, g=0.0, v=5.0).replace(
+        "steps = 1", 'steps = 1\ndecomposition_axis = "x"')
+    text += "\n[container]\nbox = [[-0.05, -0.01, -0.01], [0.06, 0.01, 0.01]]\n"
+    sim = Simulation(parse_scene(text), comm=MPI.COMM_WORLD)
+    with pytest.raises(RunError, match="overlap of particles 0 and 1"):
+        sim.step(40)
