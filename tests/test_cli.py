@@ -73,7 +73,7 @@ def test_check_quiet_prints_nothing_and_verbose_prints_elements(tmp_path, capsys
 def test_default_scene_passes_check(capsys):
     assert main(["check", str(DEFAULT_SCENE)]) == 0
     out = capsys.readouterr().out
-    assert "particles          300 (0 explicit, 300 inserted)" in out
+    assert "particles          200 (0 explicit, 200 inserted)" in out
     assert float(_value(out, "equal-vol. radius").split()[0]) == pytest.approx(0.0025)
     assert out.rstrip().endswith("ok")
 
@@ -135,7 +135,7 @@ def test_no_arguments_runs_the_default_scene(capsys, monkeypatch):
     monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console: calls.append((scene, out)))
     assert main([]) == 0
     (scene, out), = calls
-    assert scene.particle_count == 300 and out == "default.h5"
+    assert scene.particle_count == 200 and out == "default.h5"
 
 
 def test_run_rejects_missing_restart_and_output_folder(tmp_path, capsys):
