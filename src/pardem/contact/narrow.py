@@ -36,7 +36,9 @@ Robustness (docs/physics.md, "Contact detection"):
   warm start fails -> cold morphed start (STATUS_RETRY_CONVERGED); cold fails too ->
   the last iterate if both G < 0 there (STATUS_LAST_ITERATE), else the contact of the
   two equal-volume spheres (STATUS_SPHERE_FALLBACK).
-Fast path: two spheres (n1 = n2 = 2 and six equal semi-axes) are solved analytically.
+Fast paths: two spheres (n1 = n2 = 2 and six equal semi-axes) are solved analytically;
+two plain elements (r+ = r- on every axis) with n1 = n2 each run the same iteration on
+scalars (plain_midway_newton; selected by is_plain_separable in solve_element_pair).
 Integer blockiness uses the repeated-squaring branch inside pardem.shapes.kernels.
 """
 from __future__ import annotations
@@ -46,7 +48,8 @@ import math
 import numpy as np
 from numba import njit
 
-from pardem.shapes.kernels import shape_function_grad, shape_function_grad_hess
+from pardem.shapes.kernels import (plain_separable_grad, plain_separable_grad_hess, shape_function_grad,
+                                   shape_function_grad_hess)
 from pardem.shapes.quaternion import quat_to_matrix
 
 STATUS_CONVERGED = 0
@@ -411,6 +414,223 @@ def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
     return False, max_iterations, lam, G_i, G_j
 
 
+# ------------------------------------------------- plain n1 = n2 pairs on scalars
+# The same Newton iteration as midway_point_newton, the same decisions and results to
+# rounding, for two plain elements (r+ = r-) with n1 = n2: the separable kernel's
+# diagonal Hessian is rotated once, reciprocal semi-axes are precomputed and values,
+# gradients and Hessians stay in scalars (workspace rows and array views cost several
+# times the separable arithmetic; benchmarks/README.md, "Narrow phase").
+
+
+@njit(cache=True)
+def is_plain_separable(params):
+    """r+ = r- on every axis and n1 = n2 (the plain fast path applies)."""
+    return params[0] == params[1] and params[2] == params[3] and params[4] == params[5] and params[6] == params[7]
+
+
+@njit(cache=True, inline="always")
+def plain_value_grad_diag(x, y, z, axes, n, exponent):
+    """G at own-frame (x, y, z) of a plain n1 = n2 element, axes = reciprocal semi-axes.
+
+    Returns (G, g0, g1, g2, d0, d1, d2, w): Hess G = diag(d) + w grad G grad G^T, the
+    scalar form of common_exponent_transform (c (H + k gF gF^T) = c H + (k / c) gG gG^T).
+    """
+    F, g0, g1, g2, d0, d1, d2 = plain_separable_grad_hess(x, y, z, axes[0], axes[1], axes[2], n)
+    if exponent == 1.0:
+        return F, g0, g1, g2, d0, d1, d2, 0.0
+    h = max(F + 1.0, DENSITY_FLOOR)
+    inv_m = 1.0 / exponent
+    root = blockiness_root(h, exponent)
+    c = inv_m * root / h
+    return root - 1.0, c * g0, c * g1, c * g2, c * d0, c * d1, c * d2, (inv_m - 1.0) / (h * c)
+
+
+@njit(cache=True, inline="always")
+def plain_own(x, y, z, axes, n, exponent):
+    """(G, gradient, Hessian upper triangle h00 h01 h02 h11 h12 h22) of element i, own frame."""
+    G, g0, g1, g2, d0, d1, d2, w = plain_value_grad_diag(x, y, z, axes, n, exponent)
+    return G, g0, g1, g2, d0 + w * g0 * g0, w * g0 * g1, w * g0 * g2, d1 + w * g1 * g1, w * g1 * g2, d2 + w * g2 * g2
+
+
+@njit(cache=True, inline="always")
+def plain_framed(x, y, z, pose, axes, n, exponent):
+    """As plain_own for element j posed by pose = (o_ij, R_ij row-major) in i's frame."""
+    ox, oy, oz, r00, r01, r02, r10, r11, r12, r20, r21, r22 = pose
+    dx = x - ox
+    dy = y - oy
+    dz = z - oz
+    G, g0, g1, g2, d0, d1, d2, w = plain_value_grad_diag(
+        r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz, r02 * dx + r12 * dy + r22 * dz, axes, n, exponent)
+    G0 = r00 * g0 + r01 * g1 + r02 * g2
+    G1 = r10 * g0 + r11 * g1 + r12 * g2
+    G2 = r20 * g0 + r21 * g1 + r22 * g2
+    # R diag(d) R^T + w G G^T
+    a0 = d0 * r00
+    a1 = d1 * r01
+    a2 = d2 * r02
+    b0 = d0 * r10
+    b1 = d1 * r11
+    b2 = d2 * r12
+    return (
+        G, G0, G1, G2,
+        a0 * r00 + a1 * r01 + a2 * r02 + w * G0 * G0,
+        a0 * r10 + a1 * r11 + a2 * r12 + w * G0 * G1,
+        a0 * r20 + a1 * r21 + a2 * r22 + w * G0 * G2,
+        b0 * r10 + b1 * r11 + b2 * r12 + w * G1 * G1,
+        b0 * r20 + b1 * r21 + b2 * r22 + w * G1 * G2,
+        d0 * r20 * r20 + d1 * r21 * r21 + d2 * r22 * r22 + w * G2 * G2,
+    )
+
+
+@njit(cache=True, inline="always")
+def plain_residual(gi, gj, G_i, G_j, lam, scale):
+    """residual_norm2 on gradient tuples."""
+    l2 = lam * lam
+    d = G_i - G_j
+    total = d * d
+    worst = abs(d)
+    for a in range(3):
+        r = scale * (gi[a] + l2 * gj[a])
+        total += r * r
+        worst = max(worst, abs(r))
+    return total, worst
+
+
+@njit(cache=True, inline="always")
+def plain_fill_system(gi, hi, gj, hj, G_i, G_j, lam, scale, mu, system):
+    """fill_newton_system from gradient and Hessian (upper triangle) tuples; returns max |M|."""
+    l2 = lam * lam
+    s2 = scale * scale
+    system[0, 0] = s2 * (hi[0] + l2 * hj[0]) + mu
+    system[0, 1] = system[1, 0] = s2 * (hi[1] + l2 * hj[1])
+    system[0, 2] = system[2, 0] = s2 * (hi[2] + l2 * hj[2])
+    system[1, 1] = s2 * (hi[3] + l2 * hj[3]) + mu
+    system[1, 2] = system[2, 1] = s2 * (hi[4] + l2 * hj[4])
+    system[2, 2] = s2 * (hi[5] + l2 * hj[5]) + mu
+    largest = 0.0
+    for a in range(3):
+        system[a, 3] = 2.0 * lam * scale * gj[a]
+        system[3, a] = scale * (gi[a] - gj[a])
+        system[a, 4] = -scale * (gi[a] + l2 * gj[a])
+        for b in range(4):
+            largest = max(largest, abs(system[a, b]), abs(system[b, a]))
+    system[3, 3] = 0.0
+    system[3, 4] = -(G_i - G_j)
+    return largest
+
+
+@njit(cache=True, inline="always")
+def plain_taylor(G, g, h, d0, d1, d2):
+    """taylor_step on tuples: (G + g.d + d.H d / 2, g + H d)."""
+    h0 = h[0] * d0 + h[1] * d1 + h[2] * d2
+    h1 = h[1] * d0 + h[3] * d1 + h[4] * d2
+    h2 = h[2] * d0 + h[4] * d1 + h[5] * d2
+    value = G + g[0] * d0 + g[1] * d1 + g[2] * d2 + 0.5 * (h0 * d0 + h1 * d1 + h2 * d2)
+    return value, (g[0] + h0, g[1] + h1, g[2] + h2)
+
+
+@njit(cache=True, inline="always")
+def plain_store(X, x, y, z, gi, gj, work):
+    """Last iterate to X and the gradients to work rows 2 and 6 (midway_point_newton's contract)."""
+    X[0] = x
+    X[1] = y
+    X[2] = z
+    for a in range(3):
+        work[2, a] = gi[a]
+        work[6, a] = gj[a]
+
+
+@njit(cache=True)
+def plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system):
+    """midway_point_newton for two plain n1 = n2 elements (is_plain_separable), on scalars.
+
+    Same arguments, iteration and return; work rows 2 and 6 receive the gradients of i
+    and j at the last iterate (the Hessians are not kept: the surface step needs none).
+    """
+    axes_i = (1.0 / p_i[0], 1.0 / p_i[2], 1.0 / p_i[4])
+    axes_j = (1.0 / p_j[0], 1.0 / p_j[2], 1.0 / p_j[4])
+    n_i = p_i[6]
+    n_j = p_j[6]
+    pose = (o_ij[0], o_ij[1], o_ij[2], R_ij[0, 0], R_ij[0, 1], R_ij[0, 2],
+            R_ij[1, 0], R_ij[1, 1], R_ij[1, 2], R_ij[2, 0], R_ij[2, 1], R_ij[2, 2])
+    x = X[0]
+    y = X[1]
+    z = X[2]
+    r = plain_own(x, y, z, axes_i, n_i, exponent)
+    G_i, gi, hi = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
+    r = plain_framed(x, y, z, pose, axes_j, n_j, exponent)
+    G_j, gj, hj = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
+    merit, worst = plain_residual(gi, gj, G_i, G_j, lam, scale)
+    if worst < tolerance:
+        plain_store(X, x, y, z, gi, gj, work)
+        return True, 0, lam, G_i, G_j
+    predicted_step = PREDICTED_STEP_FACTOR * math.sqrt(tolerance)
+    for iteration in range(1, max_iterations + 1):
+        largest = plain_fill_system(gi, hi, gj, hj, G_i, G_j, lam, scale, 0.0, system)
+        regularised = solve_augmented_4x4(system) < SINGULAR_PIVOT
+        if regularised:
+            plain_fill_system(gi, hi, gj, hj, G_i, G_j, lam, scale, REGULARISATION * largest, system)
+            solve_augmented_4x4(system)
+        du0 = system[0, 4]
+        du1 = system[1, 4]
+        du2 = system[2, 4]
+        dlam = system[3, 4]
+        step = math.sqrt(du0 * du0 + du1 * du1 + du2 * du2)
+        if not (step < math.inf and abs(dlam) < math.inf):
+            plain_store(X, x, y, z, gi, gj, work)
+            return False, iteration, lam, G_i, G_j
+        if not regularised and step <= predicted_step and abs(dlam) <= predicted_step * abs(lam):
+            e0 = scale * du0
+            e1 = scale * du1
+            e2 = scale * du2
+            G_i, gi = plain_taylor(G_i, gi, hi, e0, e1, e2)
+            G_j, gj = plain_taylor(G_j, gj, hj, e0, e1, e2)
+            plain_store(X, x + e0, y + e1, z + e2, gi, gj, work)
+            return True, iteration, lam + dlam, G_i, G_j
+        if step > STEP_CAP:
+            f = STEP_CAP / step
+            du0 *= f
+            du1 *= f
+            du2 *= f
+        lam_cap = LAMBDA_STEP_CAP * abs(lam)
+        if dlam > lam_cap:
+            dlam = lam_cap
+        elif dlam < -lam_cap:
+            dlam = -lam_cap
+        x_old = x
+        y_old = y
+        z_old = z
+        lam_old = lam
+        alpha = 1.0
+        for halving in range(LINE_SEARCH_HALVINGS + 1):
+            x = x_old + alpha * scale * du0
+            y = y_old + alpha * scale * du1
+            z = z_old + alpha * scale * du2
+            lam = lam_old + alpha * dlam
+            r = plain_own(x, y, z, axes_i, n_i, exponent)
+            G_i, gi, hi = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
+            r = plain_framed(x, y, z, pose, axes_j, n_j, exponent)
+            G_j, gj, hj = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
+            new_merit, worst = plain_residual(gi, gj, G_i, G_j, lam, scale)
+            if new_merit <= (1.0 - 1e-4 * alpha) * merit:
+                break
+            alpha *= 0.5
+        merit = new_merit
+        if worst < tolerance:
+            plain_store(X, x, y, z, gi, gj, work)
+            return True, iteration, lam, G_i, G_j
+    plain_store(X, x, y, z, gi, gj, work)
+    return False, max_iterations, lam, G_i, G_j
+
+
+@njit(cache=True, inline="always")
+def midway_solve(plain, p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system):
+    """plain_midway_newton when plain, else midway_point_newton."""
+    if plain:
+        return plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system)
+    return midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system)
+
+
 @njit(cache=True)
 def sphere_midway_point(c_i, r_i, c_j, r_j, X):
     """Closed-form Eq. 12 for two spheres: X on the centre line at r_i / (r_i + r_j).
@@ -442,8 +662,10 @@ def pair_exponent(p_i, p_j, distance_min_blockiness):
 
 
 @njit(cache=True)
-def cold_start_newton(p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
+def cold_start_newton(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
     """Sphere start (sphere_midway_point) morphed over morph_steps shapes, then the true pair.
+
+    plain: both elements is_plain_separable (so are their morph shapes).
 
     In element i's own frame, as midway_point_newton. Returns (converged, iterations,
     lambda, G_i, G_j) of the final (true-shape) solve.
@@ -458,14 +680,14 @@ def cold_start_newton(p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_i
         morph_params(p_i, r_i, t, m_i)
         morph_params(p_j, r_j, t, m_j)
         exponent = pair_exponent(m_i, m_j, distance_min_blockiness)
-        ok, its, lam_k, G_i, G_j = midway_point_newton(m_i, m_j, o_ij, R_ij, exponent, scale, X, lam, MORPH_TOLERANCE, MORPH_MAX_ITERATIONS, work, system)
+        ok, its, lam_k, G_i, G_j = midway_solve(plain, m_i, m_j, o_ij, R_ij, exponent, scale, X, lam, MORPH_TOLERANCE, MORPH_MAX_ITERATIONS, work, system)
         total += its
         if lam_k == lam_k and X[0] == X[0] and X[1] == X[1] and X[2] == X[2]:
             lam = abs(lam_k)
         else:  # a stage blew up: restart the next one from the spheres
             lam = sphere_midway_point(own_origin, r_i, o_ij, r_j, X)
     exponent = pair_exponent(p_i, p_j, distance_min_blockiness)
-    ok, its, lam, G_i, G_j = midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system)
+    ok, its, lam, G_i, G_j = midway_solve(plain, p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system)
     return ok, total + its, lam, G_i, G_j
 
 
@@ -489,7 +711,7 @@ def own_gauge_step(G, slope, exponent, n1):
 
 
 @njit(cache=True)
-def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad):
+def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, plain):
     """t with X0 + t n on the surface, by 1-D Newton on the own gauge g = h^(1/n1) - 1.
 
     The seed's gamma/tau iteration (after Eq. 13) on g instead of F. The start t is the
@@ -498,19 +720,29 @@ def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad):
     when the step, or the error predicted for the next iterate, K dt^2 with
     K = |dt| / dt_prev^2 measured from the last two steps, is below length_tolerance
     (saves the confirming evaluation; error in benchmarks/bench_narrow.py). Returns
-    (t, ok); ok is False if the iteration does not settle.
+    (t, ok); ok is False if the iteration does not settle. plain (is_plain_separable):
+    the scalar kernel with reciprocal semi-axes instead of shape_function_grad.
     """
     x0, y0, z0 = to_own_frame(origin, rot, X0)
     nx = rot[0, 0] * n[0] + rot[1, 0] * n[1] + rot[2, 0] * n[2]
     ny = rot[0, 1] * n[0] + rot[1, 1] * n[1] + rot[2, 1] * n[2]
     nz = rot[0, 2] * n[0] + rot[1, 2] * n[1] + rot[2, 2] * n[2]
     inv_n1 = 1.0 / params[6]
+    ia = 1.0 / params[0]
+    ib = 1.0 / params[2]
+    ic = 1.0 / params[4]
     previous = abs(t)
     for iteration in range(SURFACE_MAX_ITERATIONS):
-        F = shape_function_grad(params, x0 + t * nx, y0 + t * ny, z0 + t * nz, grad)
+        if plain:
+            F, g0, g1, g2 = plain_separable_grad(x0 + t * nx, y0 + t * ny, z0 + t * nz, ia, ib, ic, params[6])
+        else:
+            F = shape_function_grad(params, x0 + t * nx, y0 + t * ny, z0 + t * nz, grad)
+            g0 = grad[0]
+            g1 = grad[1]
+            g2 = grad[2]
         h = max(F + 1.0, DENSITY_FLOOR)
         root = blockiness_root(h, params[6])
-        slope = inv_n1 * root / h * (grad[0] * nx + grad[1] * ny + grad[2] * nz)
+        slope = inv_n1 * root / h * (g0 * nx + g1 * ny + g2 * nz)
         if slope == 0.0:
             return t, False
         dt = -(root - 1.0) / slope
@@ -523,7 +755,7 @@ def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad):
 
 
 @njit(cache=True)
-def contact_from_midway(p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work):
+def contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work):
     """Normal, overlap gamma - tau and midpoint contact point from a midway point X0
     inside both elements (i's frame; G, grad at X0 from the Newton solve).
 
@@ -539,8 +771,8 @@ def contact_from_midway(p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, gr
     if not slope_j < 0.0:
         return 0.0, False
     own_rot = work[IDENTITY_ROWS:IDENTITY_ROWS + 3]
-    gamma, ok_i = surface_distance(p_i, work[ORIGIN_ROW], own_rot, X0, normal, own_gauge_step(G_i, norm, exponent, p_i[6]), length_tolerance, work[0])
-    tau, ok_j = surface_distance(p_j, o_ij, R_ij, X0, normal, own_gauge_step(G_j, slope_j, exponent, p_j[6]), length_tolerance, work[0])
+    gamma, ok_i = surface_distance(p_i, work[ORIGIN_ROW], own_rot, X0, normal, own_gauge_step(G_i, norm, exponent, p_i[6]), length_tolerance, work[0], plain)
+    tau, ok_j = surface_distance(p_j, o_ij, R_ij, X0, normal, own_gauge_step(G_j, slope_j, exponent, p_j[6]), length_tolerance, work[0], plain)
     half = 0.5 * (gamma + tau)
     for a in range(3):
         point[a] = X0[a] + half * normal[a]
@@ -602,8 +834,16 @@ def is_sphere(params):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
+    """Contact of one element pair in world coordinates (solve_element_pair_on), on the
+    plain scalar path when both elements are is_plain_separable."""
+    plain = is_plain_separable(p_i) and is_plain_separable(p_j)
+    return solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
+
+
+@njit(cache=True)
+def solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
     """Contact of one element pair in world coordinates, with the full fallback chain.
 
     p: parameters (float64[8]), o/R: world origin and rotation, r: equal-volume radius.
@@ -613,7 +853,9 @@ def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tol
     point midway between the surface points). overlap <= 0: apart; a converged midway
     point outside both gives separation_estimate (a lower bound of the gap along n) and
     point = X0; the sphere fallback gives the equal-volume spheres' gap.
-    The solve runs in element i's own frame; X, normal and point are world.
+    The solve runs in element i's own frame; X, normal and point are world. plain: run
+    the scalar path (valid only when both elements are is_plain_separable; tests compare
+    it with plain = False, the general path).
     """
     if is_sphere(p_i) and is_sphere(p_j):
         overlap = sphere_contact(o_i, p_i[0], o_j, p_j[0], normal, point)
@@ -643,27 +885,27 @@ def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tol
         X_own[0] = x
         X_own[1] = y
         X_own[2] = z
-        ok, its, lam, G_i, G_j = midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X_own, lam, tolerance, max_iterations, work, system)
+        ok, its, lam, G_i, G_j = midway_solve(plain, p_i, p_j, o_ij, R_ij, exponent, scale, X_own, lam, tolerance, max_iterations, work, system)
         iterations += its
         if ok and G_i >= 0.0:
             overlap = separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal_own)
             point_own[:] = X_own
         elif ok:
-            overlap, ok = contact_from_midway(p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
+            overlap, ok = contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
         if not ok:
             status = STATUS_RETRY_CONVERGED
     if not ok:
-        converged, its, lam, G_i, G_j = cold_start_newton(p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X_own, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
+        converged, its, lam, G_i, G_j = cold_start_newton(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X_own, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
         iterations += its
         if converged and G_i >= 0.0:
             overlap = separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal_own)
             point_own[:] = X_own
             ok = True
         elif converged:
-            overlap, ok = contact_from_midway(p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
+            overlap, ok = contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
         elif G_i < 0.0 and G_j < 0.0 and lam == lam:
             # not converged, but inside both: the last iterate still gives a contact
-            overlap, ok = contact_from_midway(p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
+            overlap, ok = contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
             ok = ok and overlap > 0.0
             status = STATUS_LAST_ITERATE
     if not ok:

@@ -185,6 +185,46 @@ def _separable_grad_hess(X, Y, Z, n, use_int, dh, d2h):
     return (xn2 * X) * X + (yn2 * Y) * Y + (zn2 * Z) * Z
 
 
+# Plain elements (r+ = r- on every axis) with n1 = n2 = n: no octant selection, the
+# reciprocal semi-axes (ia, ib, ic) come precomputed and everything is returned as
+# scalars (the narrow phase's fast path keeps them in registers, no arrays).
+
+
+@njit(cache=True, inline="always")
+def plain_separable_grad(x, y, z, ia, ib, ic, n):
+    """F = |x ia|^n + |y ib|^n + |z ic|^n - 1 and its gradient, as (F, gx, gy, gz)."""
+    X = abs(x) * ia
+    Y = abs(y) * ib
+    Z = abs(z) * ic
+    xn1 = _power(X, n - 2.0, True) * X
+    yn1 = _power(Y, n - 2.0, True) * Y
+    zn1 = _power(Z, n - 2.0, True) * Z
+    F = xn1 * X + yn1 * Y + zn1 * Z - 1.0
+    return F, n * xn1 * math.copysign(ia, x), n * yn1 * math.copysign(ib, y), n * zn1 * math.copysign(ic, z)
+
+
+@njit(cache=True, inline="always")
+def plain_separable_grad_hess(x, y, z, ia, ib, ic, n):
+    """F, its gradient and its (diagonal) Hessian as (F, gx, gy, gz, hxx, hyy, hzz)."""
+    X = abs(x) * ia
+    Y = abs(y) * ib
+    Z = abs(z) * ic
+    xn2 = _power(X, n - 2.0, True)
+    yn2 = _power(Y, n - 2.0, True)
+    zn2 = _power(Z, n - 2.0, True)
+    curvature = n * (n - 1.0)
+    F = (xn2 * X) * X + (yn2 * Y) * Y + (zn2 * Z) * Z - 1.0
+    return (
+        F,
+        n * xn2 * X * math.copysign(ia, x),
+        n * yn2 * Y * math.copysign(ib, y),
+        n * zn2 * Z * math.copysign(ic, z),
+        curvature * xn2 * (ia * ia),
+        curvature * yn2 * (ib * ib),
+        curvature * zn2 * (ic * ic),
+    )
+
+
 @njit(cache=True, inline="always")
 def _homogeneous_value(X, Y, Z, n1, n2, use_int):
     """h = F + 1 (seed Eq. 1): separable when n1 == n2, nested otherwise."""

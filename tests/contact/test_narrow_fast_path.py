@@ -1,0 +1,76 @@
+"""The plain n1 = n2 scalar path of the narrow phase equals the general path."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pardem.contact import narrow
+from pardem.shapes.quaternion import quat_to_matrix
+
+
+def random_rotation(rng):
+    q = rng.normal(size=4)
+    rot = np.zeros((3, 3))
+    quat_to_matrix(q / np.linalg.norm(q), rot)
+    return rot
+
+
+def plain(rng, n, bed):
+    a = rng.uniform(0.5, 1.5)
+    axes = (a, a, 1.5 * a) if bed else tuple(a * rng.uniform(1.0, 3.0, 3))
+    return np.array([axes[0], axes[0], axes[1], axes[1], axes[2], axes[2], n, n])
+
+
+def solve(plain_path, p_i, o_i, R_i, p_j, o_j, R_j, X, lam, warm):
+    work, system, morph = narrow.make_workspace()
+    normal = np.zeros(3)
+    point = np.zeros(3)
+    r_i = np.cbrt(p_i[0] * p_i[2] * p_i[4])
+    r_j = np.cbrt(p_j[0] * p_j[2] * p_j[4])
+    X = X.copy()
+    overlap, status, iterations, lam = narrow.solve_element_pair_on(
+        plain_path, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, narrow.DEFAULT_TOLERANCE,
+        narrow.DEFAULT_MAX_ITERATIONS, narrow.DEFAULT_MORPH_STEPS, narrow.DEFAULT_DISTANCE_MIN_BLOCKINESS,
+        normal, point, work, system, morph)
+    return overlap, status, iterations, lam, X, normal, point
+
+
+def check_equal(fast, general):
+    assert fast[1] == general[1]
+    assert abs(fast[0] - general[0]) <= 1e-9 * abs(general[0])
+    np.testing.assert_allclose(fast[5], general[5], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast[6], general[6], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("n", [2.0, 3.5, 4.0, 6.0, 8.0, "mixed"])
+def test_plain_path_equals_general_path_cold_and_warm(n):
+    rng = np.random.default_rng(7)
+    for k in range(150):
+        n_i, n_j = rng.choice([2.0, 3.5, 4.0, 6.0, 8.0], 2) if n == "mixed" else (n, n)
+        bed = k % 2 == 0
+        p_i, p_j = plain(rng, n_i, bed), plain(rng, n_j, bed)
+        if n_i == 2.0 and n_j == 2.0 and bed:
+            p_j[4] = p_j[5] = p_j[0]  # one sphere is enough to leave the analytic path
+        assert narrow.is_plain_separable(p_i) and narrow.is_plain_separable(p_j)
+        R_i, R_j = random_rotation(rng), random_rotation(rng)
+        o_i = rng.normal(size=3)
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        reach = p_i[:6].max() + p_j[:6].max()
+        o_j = o_i + rng.uniform(0.4, 1.1) * reach * direction
+        cold = [solve(path, p_i, o_i, R_i, p_j, o_j, R_j, np.zeros(3), 1.0, False) for path in (True, False)]
+        check_equal(*cold)
+        # warm: both paths from the same previous solution after a DEM-step-like motion
+        moved = o_j + 1e-4 * reach * rng.normal(size=3)
+        warm = [solve(path, p_i, o_i, R_i, p_j, moved, R_j, cold[1][4], cold[1][3], True) for path in (True, False)]
+        check_equal(*warm)
+        assert warm[0][2] == warm[1][2]
+
+
+def test_selection_needs_plain_and_equal_exponents():
+    p = np.array([1.0, 1.0, 0.8, 0.8, 1.5, 1.5, 4.0, 4.0])
+    assert narrow.is_plain_separable(p)
+    for k, value in ((1, 1.1), (3, 0.7), (5, 1.4), (7, 3.5)):
+        q = p.copy()
+        q[k] = value
+        assert not narrow.is_plain_separable(q)
