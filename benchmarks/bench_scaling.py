@@ -1,0 +1,63 @@
+"""Speed-up on K ranks (issue 5) for a settled bed: step time, communication share,
+bytes and ghosts exchanged per step, imbalance.
+
+    .venv/bin/python benchmarks/bench_scaling.py SCENE.toml --settle 30000 --steps 2000
+    scripts/mpirun -n 2 .venv/bin/python benchmarks/bench_scaling.py SCENE.toml ...
+
+The first call settles the bed (--settle steps, on whatever ranks it runs) and writes
+SCENE.settled.restart.h5 beside /tmp; every call then restarts from that checkpoint, so
+1 and 2 ranks time the same dense state (restarts are bit-identical on any rank count).
+"""
+import argparse
+import pathlib
+import time
+
+import numpy as np
+from mpi4py import MPI
+
+from pardem.io.checkpoint import read_checkpoint, write_checkpoint
+from pardem.scene import load_scene
+from pardem.simulation import Simulation
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("scene")
+    parser.add_argument("--settle", type=int, default=30000)
+    parser.add_argument("--steps", type=int, default=2000)
+    args = parser.parse_args()
+    comm = MPI.COMM_WORLD
+    scene = load_scene(args.scene)
+    checkpoint = pathlib.Path("/tmp") / (pathlib.Path(args.scene).stem + f".settled{args.settle}.restart.h5")
+    if not checkpoint.exists():
+        sim = Simulation(scene, comm=comm)
+        sim.step(args.settle)
+        write_checkpoint(checkpoint, sim)
+    sim = Simulation.from_checkpoint(scene, read_checkpoint(checkpoint), comm=comm)
+    sim.step(10)  # compile, first rebuild
+    before = dict(sim.timings)
+    bytes_before = sim.domain.bytes_exchanged
+    comm.Barrier()
+    started = time.perf_counter()
+    sim.step(args.steps)
+    comm.Barrier()
+    elapsed = time.perf_counter() - started
+    share = {k: (sim.timings[k] - before[k]) / elapsed for k in before}
+    force_times = comm.allgather(sim.timings["forces"] - before["forces"])
+    ghosts = comm.allgather(len(sim.bodies) - sim.bodies.n_owned)
+    sent = comm.allgather(sim.domain.bytes_exchanged - bytes_before)
+    contacts = sim.contact_count()
+    total_bodies = sum(comm.allgather(sim.bodies.n_owned))
+    if comm.rank == 0:
+        print(f"{args.scene}: {comm.size} rank(s), {total_bodies} bodies, {contacts} contacts: "
+              f"{elapsed / args.steps * 1e3:.3f} ms/step, "
+              f"{args.steps * total_bodies / elapsed / 1e6:.3f} M particle-steps/s; "
+              f"communication {share['communication']:.1%}, forces {share['forces']:.1%}, "
+              f"neighbours {share['neighbours']:.1%}, integration {share['integration']:.1%}; "
+              f"ghosts per rank {ghosts}, bytes sent per step per rank "
+              f"{[int(s / args.steps) for s in sent]}; force-time imbalance "
+              f"{max(force_times) / np.mean(force_times):.3f}")
+
+
+if __name__ == "__main__":
+    main()
