@@ -84,3 +84,15 @@ def test_two_ranks_reproduce_one_rank_bit_for_bit():
     for name, values in mine.items():
         np.testing.assert_array_equal(values, full[name][rows], err_msg=name)
     assert decomposed.contact_count() == reference.contact_count()
+
+
+@pytest.mark.mpi(min_size=2)
+def test_too_many_ranks_for_the_domain_is_bad_input_naming_the_usable_count():
+    from mpi4py import MPI
+
+    from pardem.errors import InputError
+
+    narrow = MIXED_BED.replace("[0.03, 0.015, 0.06]", "[0.012, 0.015, 0.06]").replace(
+        "[0.03, 0.015, 0.05]", "[0.012, 0.015, 0.05]").replace("count = 14", "count = 2")
+    with pytest.raises(InputError, match=r"simulation.decomposition_axis: .*at most 1 rank"):
+        Simulation(parse_scene(narrow), comm=MPI.COMM_WORLD)
