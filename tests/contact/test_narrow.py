@@ -154,7 +154,7 @@ def test_invariance_under_rigid_motion_and_length_unit():
         g = ref.random_quaternion(rng)
         G = ref.rotation(g)
         t = rng.uniform(-5, 5, 3)
-        from pardem.contact.narrow import quat_multiply
+        from pardem.dynamics.rotation import quat_multiply
         gi, gj = np.zeros(4), np.zeros(4)
         quat_multiply(g, qi, gi)
         quat_multiply(g, qj, gj)

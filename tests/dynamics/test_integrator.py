@@ -5,7 +5,8 @@ from scipy.integrate import solve_ivp
 
 from pardem.dynamics.integrator import (angular_velocities, angular_momenta, drift_rotate,
                                         kick, rotate_free, rotational_energy)
-from pardem.dynamics.rotation import quat_rotate_inverse, quat_to_matrix
+from pardem.dynamics.rotation import quat_rotate_inverse
+from pardem.shapes.quaternion import quat_to_matrix
 
 INERTIA = np.array([1.0, 2.0, 3.0])
 

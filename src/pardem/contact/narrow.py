@@ -50,6 +50,7 @@ from numba import njit
 
 from pardem.shapes.kernels import (plain_separable_grad, plain_separable_grad_hess, shape_function_grad,
                                    shape_function_grad_hess)
+from pardem.dynamics.rotation import quat_multiply
 from pardem.shapes.quaternion import quat_to_matrix
 
 STATUS_CONVERGED = 0
@@ -100,19 +101,6 @@ def make_workspace():
 
 
 # --------------------------------------------------------------------------- poses
-
-
-@njit(cache=True)
-def quat_multiply(a, b, out):
-    """Hamilton product out = a b of quaternions (w, x, y, z): rotate by b, then by a."""
-    w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
-    x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
-    y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
-    z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
-    out[0] = w
-    out[1] = x
-    out[2] = y
-    out[3] = z
 
 
 @njit(cache=True)

@@ -46,21 +46,6 @@ def quat_normalize(q):
 
 
 @njit(cache=True)
-def quat_to_matrix(q, out):
-    """Rotation matrix R(q) of a unit quaternion, written into out (3, 3)."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    out[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    out[0, 1] = 2.0 * (x * y - w * z)
-    out[0, 2] = 2.0 * (x * z + w * y)
-    out[1, 0] = 2.0 * (x * y + w * z)
-    out[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    out[1, 2] = 2.0 * (y * z - w * x)
-    out[2, 0] = 2.0 * (x * z - w * y)
-    out[2, 1] = 2.0 * (y * z + w * x)
-    out[2, 2] = 1.0 - 2.0 * (x * x + y * y)
-
-
-@njit(cache=True)
 def quat_rotate_xyz(q, vx, vy, vz):
     """R(q) (vx, vy, vz) as a tuple; v' = v + 2 w (u x v) + 2 u x (u x v), u = q_vec."""
     w, ux, uy, uz = q[0], q[1], q[2], q[3]
