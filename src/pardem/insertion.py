@@ -17,10 +17,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
+from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
+                                   STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
                                    solve_element_pair)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
-from pardem.contact.narrow import DEFAULT_MORPH_STEPS, DEFAULT_DISTANCE_MIN_BLOCKINESS
 from pardem.shapes.quaternion import quat_to_matrix
 
 INSERT_GAP = 1e-3          # kept between inserted bodies, x the smaller equal-volume radius

@@ -34,6 +34,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Callable, Literal, Mapping
 
+from pardem.contact import defaults as contact_defaults
 from pardem.errors import InputError
 from pardem.shapes import Element, MultiSuperquadric, PolySuperquadric, Superquadric
 from pardem.shapes.superquadric import MAX_BLOCKINESS, MIN_BLOCKINESS
@@ -43,8 +44,8 @@ Quat = tuple[float, float, float, float]
 Shape = Superquadric | PolySuperquadric | MultiSuperquadric
 
 # Defaults the contact and time-step code may tune; documented in the README.
-NEWTON_TOLERANCE_DEFAULT = 1e-10
-NEWTON_MAX_ITERATIONS_DEFAULT = 30
+NEWTON_TOLERANCE_DEFAULT = contact_defaults.NEWTON_TOLERANCE
+NEWTON_MAX_ITERATIONS_DEFAULT = contact_defaults.NEWTON_MAX_ITERATIONS
 SKIN_FRACTION_DEFAULT = 0.1  # skin = this x the smallest equal-volume diameter
 DT_SAFETY_DEFAULT = 0.2  # dt = "auto": this x the Rayleigh step (dynamics/timestep.py)
 OUTPUT_EVERY_DEFAULT = 0.01

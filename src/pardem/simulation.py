@@ -35,6 +35,7 @@ from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
 from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
+from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.shapes.table import ShapeTable
 
 if TYPE_CHECKING:
@@ -72,7 +73,7 @@ class PrincipalElementTable:
         for e in range(n_elem):  # set-up only
             q_a = table.shape_principal_quat[shape_of_elem[e]]
             conj = q_a * np.array([1.0, -1.0, -1.0, -1.0])
-            rotation = _matrix(q_a)
+            rotation = quaternion_to_matrix(q_a)
             offset[e] = rotation.T @ table.elem_offset[e]
             quat_multiply(conj, np.ascontiguousarray(table.elem_quat[e]), quat[e])
         return cls(np.ascontiguousarray(table.elem_params), offset, quat,
@@ -90,13 +91,6 @@ def _is_centred_sphere(params: np.ndarray, offset: np.ndarray) -> bool:
     """A sphere element (n1 = n2 = 2, equal semi-axes) centred on its body's centroid."""
     return bool(params[6] == 2.0 and params[7] == 2.0 and np.all(params[:6] == params[0])
                 and not np.any(offset))
-
-
-def _matrix(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 @dataclass

@@ -50,6 +50,7 @@ from numba import njit
 
 from pardem.shapes.kernels import (plain_separable_grad, plain_separable_grad_hess, shape_function_grad,
                                    shape_function_grad_hess)
+from pardem.contact import defaults
 from pardem.dynamics.rotation import quat_multiply
 from pardem.shapes.quaternion import quat_to_matrix
 
@@ -58,14 +59,11 @@ STATUS_LAST_ITERATE = 1
 STATUS_SPHERE_FALLBACK = 2
 STATUS_RETRY_CONVERGED = 3
 
-# Defaults chosen with benchmarks/bench_narrow.py (work-precision table in benchmarks/README.md,
-# "Narrow phase"): tol 1e-10 keeps the overlap error <= 2e-8 at the cost of 1e-8; the cap of
-# 20 is above the largest final-stage count seen (17 with the morph stages); morph 2 is the
-# fewest steps with no failure; G (any n1 >= 2) converges like F here and is kept for n > 8.
-DEFAULT_TOLERANCE = 1e-10
-DEFAULT_MAX_ITERATIONS = 20
-DEFAULT_MORPH_STEPS = 2
-DEFAULT_DISTANCE_MIN_BLOCKINESS = 2.0
+# Defaults chosen with benchmarks/bench_narrow.py (contact/defaults.py says why).
+DEFAULT_TOLERANCE = defaults.NEWTON_TOLERANCE
+DEFAULT_MAX_ITERATIONS = defaults.NEWTON_MAX_ITERATIONS
+DEFAULT_MORPH_STEPS = defaults.MORPH_STEPS
+DEFAULT_DISTANCE_MIN_BLOCKINESS = defaults.DISTANCE_MIN_BLOCKINESS
 
 STEP_CAP = 0.5  # largest Newton step in X, in units of the smaller equal-volume radius
 LAMBDA_STEP_CAP = 0.5  # largest relative change of lambda per step (keeps it > 0)
