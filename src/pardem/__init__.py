@@ -3,7 +3,32 @@
 Implements the particle models of Wang, Marmysh & Ji (2020), "Construction of irregular
 particles with superquadric equation in DEM".
 """
-from pardem.shapes import Element, MultiSuperquadric, PolySuperquadric, Superquadric
+import hashlib
+import os
+from pathlib import Path
+
+
+def _numba_cache_dir() -> str:
+    """A Numba cache folder per version of pardem's source.
+
+    Numba notices a change to the file that defines a cached kernel, but not to the
+    functions it calls from other files, whose code it compiled in: after an update the
+    old machine code could run silently. Keying the folder by a hash of every source file
+    makes any change recompile everything once (tens of seconds), never run stale code.
+    """
+    package = Path(__file__).resolve().parent
+    digest = hashlib.sha1()
+    for source in sorted(package.rglob("*.py")):
+        digest.update(str(source.relative_to(package)).encode())
+        digest.update(source.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "pardem" / "numba"
+    return str(base / digest.hexdigest()[:16])
+
+
+# Before anything imports Numba, which reads the setting once; a user's own choice wins.
+os.environ.setdefault("NUMBA_CACHE_DIR", _numba_cache_dir())
+
+from pardem.shapes import Element, MultiSuperquadric, PolySuperquadric, Superquadric  # noqa: E402
 
 __version__ = "0.1.0"
 __all__ = ["Superquadric", "PolySuperquadric", "MultiSuperquadric", "Element", "contacts",
