@@ -189,6 +189,10 @@ def run_pardem(scene_file: Path, output: Path, ranks: int, restart: Path | None)
                str(scene_file), "--out", str(output)]
     if restart is not None:
         command += ["--restart", str(restart)]
+    # Compile the kernels on one process first: ranks compiling the same kernels at once
+    # race on the Numba cache (slurm/pardem-env.sh does the same).
+    subprocess.run([sys.executable, "-m", "pardem", "-q", "check", "--compile", str(scene_file)],
+                   cwd=REPO, capture_output=True, text=True, check=True)
     started = time.perf_counter()
     completed = subprocess.run(command, cwd=REPO, capture_output=True, text=True)
     wall = time.perf_counter() - started
