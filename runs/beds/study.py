@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import shlex
 import shutil
 import subprocess
@@ -193,8 +194,11 @@ def run_pardem(scene_file: Path, output: Path, ranks: int, restart: Path | None)
     # race on the Numba cache (slurm/pardem-env.sh does the same).
     subprocess.run([sys.executable, "-m", "pardem", "-q", "check", "--compile", str(scene_file)],
                    cwd=REPO, capture_output=True, text=True, check=True)
+    # A launcher started from a process that initialised MPI (a singleton, e.g. under
+    # pytest) inherits its OMPI_/PMIX_ variables and then fails: start mpirun clean.
+    clean = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_"))}
     started = time.perf_counter()
-    completed = subprocess.run(command, cwd=REPO, capture_output=True, text=True)
+    completed = subprocess.run(command, cwd=REPO, capture_output=True, text=True, env=clean)
     wall = time.perf_counter() - started
     if completed.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed with exit {completed.returncode}:\n"
