@@ -30,7 +30,8 @@ from pardem.forces.normal import CLIP_NORMAL_FORCE
 from pardem.forces.sweep import (N_STATS, STAT_CONTACTS, STAT_ELASTIC_ENERGY,
                                  STAT_FAILED_I, STAT_FAILED_J, STAT_FAILURES,
                                  STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO, STAT_SOLVES,
-                                 STAT_WORST_I, STAT_WORST_J, new_stats, select_sweeps)
+                                 STAT_WORST_I, STAT_WORST_J, new_stats, pair_sweep,
+                                 select_wall_sweep)
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
 from pardem.parallel.slabs import SlabDecomposition
@@ -182,8 +183,7 @@ class Simulation:
         self.stats = StepStatistics()
         self.pair_history = ContactHistory.empty()
         self.wall_history = ContactHistory.empty()
-        self._pair_sweep, self._wall_sweep = select_sweeps(self.with_tangential,
-                                                           self.with_rolling)
+        self._wall_sweep = select_wall_sweep(self.with_tangential, self.with_rolling)
         self._pair_stats = new_stats()
         self._wall_stats = new_stats()
         self._peak_kinetic = 0.0
@@ -355,14 +355,15 @@ class Simulation:
         e = self.elements
         pair_stats = self._pair_stats
         pair_stats[:] = new_stats()
-        self._pair_sweep(self.pairs, b.position, b.quaternion, v, w,
+        pair_sweep(self.pairs, b.position, b.quaternion, v, w,
                          b.mass, b.material, e.elem_params, e.elem_offset, e.elem_quat,
                          e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, e.elem_reach,
                          e.elem_centred_sphere, self.separation_budget, self.pair_e_star,
                          self.pair_interaction, self.pair_history.floats,
                          self.pair_history.ints, self.tolerance, self.max_iterations,
                          self.morph_steps, self.distance_min_blockiness, self.dt,
-                         CLIP_NORMAL_FORCE, b.force, b.torque, pair_stats)
+                   CLIP_NORMAL_FORCE, b.force, b.torque, pair_stats, self.with_tangential,
+                   self.with_rolling)
         wall_stats = self._wall_stats
         wall_stats[:] = new_stats()
         self._wall_sweep(self.wall_candidates, b.position, b.quaternion, v, w, b.mass, b.material, e.elem_params, e.elem_offset,

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from pardem.errors import InputError
+from pardem.forces import normal
+from pardem.forces.effective import effective_modulus
 
 if TYPE_CHECKING:
     from pardem.scene import Scene
@@ -32,11 +34,6 @@ def rayleigh_time_step(radius: float, density: float, youngs_modulus: float, poi
     return math.pi * radius * math.sqrt(density / shear_modulus) / (0.1631 * poisson_ratio + 0.8766)
 
 
-def effective_modulus(youngs_i: float, poisson_i: float, youngs_j: float, poisson_j: float) -> float:
-    """E* from 1/E* = (1 - nu_i^2)/E_i + (1 - nu_j^2)/E_j; E = inf is a rigid body."""
-    return 1.0 / ((1.0 - poisson_i**2) / youngs_i + (1.0 - poisson_j**2) / youngs_j)
-
-
 def _harmonic(x: float, y: float) -> float:
     """x y / (x + y) written so that y = inf gives x (a wall)."""
     return 1.0 / (1.0 / x + 1.0 / y)
@@ -44,12 +41,12 @@ def _harmonic(x: float, y: float) -> float:
 
 def hertz_max_overlap(effective_mass: float, effective_modulus: float, effective_radius: float, speed: float) -> float:
     """Largest overlap of an undamped head-on Hertz impact at this speed [m]."""
-    return (15.0 * effective_mass * speed**2 / (16.0 * effective_modulus * math.sqrt(effective_radius))) ** 0.4
+    return float(normal.hertz_max_overlap(speed, effective_modulus, effective_radius, effective_mass))
 
 
 def hertz_contact_time(effective_mass: float, effective_modulus: float, effective_radius: float, speed: float) -> float:
     """Duration of an undamped head-on Hertz impact at this speed [s]."""
-    return 2.9433 * hertz_max_overlap(effective_mass, effective_modulus, effective_radius, speed) / speed
+    return float(normal.hertz_contact_time(speed, effective_modulus, effective_radius, effective_mass))
 
 
 def hertz_max_force(effective_modulus: float, effective_radius: float, max_overlap: float) -> float:

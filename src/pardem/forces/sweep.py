@@ -10,9 +10,9 @@ same, bit for bit, whatever rows or ranks the bodies live on.
 Bodies are posed by their PRINCIPAL quaternion (dynamics.integrator); the element table
 passed here is expressed in the principal frame (simulation.principal_element_table).
 
-Specialisation: four entry points each (normal only, + friction, + rolling, all) call
-one sweep body with constant flags, so a scene without a term never evaluates it; the
-wall sweep and forces.pair are inlined with the flags as literals. Two spheres centred
+Specialisation: `pair_sweep` takes the scene's flags (friction, rolling) and skips the
+terms a scene does not use; the wall sweep has four entry points with the flags
+inlined as literals (forces.pair does the same for one contact). Two spheres centred
 on their bodies skip the rotations, the box test and the Newton solve (closed form).
 """
 import numpy as np
@@ -101,12 +101,15 @@ def _clear_tangential(history_floats, k):
 
 
 @njit(cache=True)
-def _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass,
+def pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_quat, elem_equal_radius,
                 elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats,
                 history_ints, tolerance, max_iterations, morph_steps,
                 distance_min_blockiness, dt, clip_attraction, force, torque, stats,
                 with_tangential, with_rolling):
+    """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
+    accumulated into force and torque; with_tangential / with_rolling switch Eqs. 16-17 and
+    18 (a scene without a term never evaluates it)."""
     work = np.zeros((WORK_ROWS, 3))
     system = np.zeros((4, 5))
     morph = np.zeros((2, 8))
@@ -288,66 +291,6 @@ def _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, bo
 
 
 @njit(cache=True)
-def pair_sweep_normal(
-        pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
-        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
-        torque, stats):
-    """Element pairs, normal force only (Eqs. 14-15)."""
-    _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
-        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
-        torque, stats, False, False)
-
-
-@njit(cache=True)
-def pair_sweep_friction(
-        pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
-        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
-        torque, stats):
-    """Element pairs, normal and tangential forces (Eqs. 14-17)."""
-    _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
-        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
-        torque, stats, True, False)
-
-
-@njit(cache=True)
-def pair_sweep_rolling(
-        pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
-        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
-        torque, stats):
-    """Element pairs, normal force and rolling resistance (Eqs. 14, 15, 18)."""
-    _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
-        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
-        torque, stats, False, True)
-
-
-@njit(cache=True)
-def pair_sweep_full(
-        pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
-        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
-        torque, stats):
-    """Element pairs, all terms (Eqs. 14-18)."""
-    _pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass, body_material,
-        elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo, elem_box_hi,
-        elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-        max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction, force,
-        torque, stats, True, True)
-
-
-@njit(cache=True)
 def wall_sweep_normal(
         candidates, position, quaternion, velocity, angular_velocity, body_mass,
         body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
@@ -399,8 +342,8 @@ def wall_sweep_full(
         clip_attraction, force, torque, stats, True, True)
 
 
-def select_sweeps(tangential: bool, rolling: bool):
-    """The (pair sweep, wall sweep) specialised for a scene's terms."""
+def select_wall_sweep(tangential: bool, rolling: bool):
+    """The wall sweep specialised for a scene's terms (the flags inlined as literals)."""
     name = {(False, False): "normal", (True, False): "friction",
             (False, True): "rolling", (True, True): "full"}[(tangential, rolling)]
-    return globals()[f"pair_sweep_{name}"], globals()[f"wall_sweep_{name}"]
+    return globals()[f"wall_sweep_{name}"]
