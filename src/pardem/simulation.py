@@ -31,12 +31,12 @@ from pardem.forces.sweep import (N_STATS, STAT_CONTACTS, STAT_ELASTIC_ENERGY,
                                  STAT_FAILED_I, STAT_FAILED_J, STAT_FAILURES,
                                  STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO, STAT_SOLVES,
                                  STAT_WORST_I, STAT_WORST_J, new_stats, pair_sweep,
-                                 select_wall_sweep)
+                                 wall_sweep)
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
 from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
-from pardem.shapes.quaternion import quaternion_to_matrix
+from pardem.shapes.quaternion import quaternion_to_matrix, quats_to_matrices
 from pardem.shapes.table import ShapeTable
 
 if TYPE_CHECKING:
@@ -56,6 +56,7 @@ class PrincipalElementTable:
     elem_params: np.ndarray
     elem_offset: np.ndarray
     elem_quat: np.ndarray
+    elem_rot: np.ndarray  # (E, 3, 3): R(elem_quat), constant
     elem_equal_radius: np.ndarray
     elem_box_lo: np.ndarray
     elem_box_hi: np.ndarray
@@ -78,6 +79,7 @@ class PrincipalElementTable:
             offset[e] = rotation.T @ table.elem_offset[e]
             quat_multiply(conj, np.ascontiguousarray(table.elem_quat[e]), quat[e])
         return cls(np.ascontiguousarray(table.elem_params), offset, quat,
+                   np.array([quaternion_to_matrix(q) for q in quat]).reshape(n_elem, 3, 3),
                    np.ascontiguousarray(table.elem_equal_radius),
                    np.ascontiguousarray(table.elem_box_lo),
                    np.ascontiguousarray(table.elem_box_hi),
@@ -183,8 +185,8 @@ class Simulation:
         self.stats = StepStatistics()
         self.pair_history = ContactHistory.empty()
         self.wall_history = ContactHistory.empty()
-        self._wall_sweep = select_wall_sweep(self.with_tangential, self.with_rolling)
         self._pair_stats = new_stats()
+        self._body_rot = np.empty((0, 3, 3))
         self._wall_stats = new_stats()
         self._peak_kinetic = 0.0
         self._reference_energy: float | None = None
@@ -352,11 +354,14 @@ class Simulation:
         v, w = b.predicted_velocity, b.predicted_angular_velocity
         b.force[:] = 0.0
         b.torque[:] = 0.0
+        if self._body_rot.shape[0] != len(b):
+            self._body_rot = np.empty((len(b), 3, 3))
+        quats_to_matrices(b.quaternion, self._body_rot)
         e = self.elements
         pair_stats = self._pair_stats
         pair_stats[:] = new_stats()
-        pair_sweep(self.pairs, b.position, b.quaternion, v, w,
-                         b.mass, b.material, e.elem_params, e.elem_offset, e.elem_quat,
+        pair_sweep(self.pairs, b.position, self._body_rot, v, w,
+                         b.mass, b.material, e.elem_params, e.elem_offset, e.elem_rot,
                          e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, e.elem_reach,
                          e.elem_centred_sphere, self.separation_budget, self.pair_e_star,
                          self.pair_interaction, self.pair_history.floats,
@@ -366,11 +371,12 @@ class Simulation:
                    self.with_rolling)
         wall_stats = self._wall_stats
         wall_stats[:] = new_stats()
-        self._wall_sweep(self.wall_candidates, b.position, b.quaternion, v, w, b.mass, b.material, e.elem_params, e.elem_offset,
-                         e.elem_quat, e.elem_equal_radius, self.wall_point, self.wall_normal,
-                         self.wall_e_star, self.wall_interaction, self.wall_history.floats,
-                         self.wall_history.ints, self.dt, CLIP_NORMAL_FORCE, b.force,
-                         b.torque, wall_stats)
+        wall_sweep(self.wall_candidates, b.position, self._body_rot, v, w, b.mass, b.material,
+                   e.elem_params, e.elem_offset, e.elem_rot, e.elem_equal_radius,
+                   e.elem_centred_sphere, self.wall_point, self.wall_normal, self.wall_e_star, self.wall_interaction,
+                   self.wall_history.floats, self.wall_history.ints, self.dt,
+                   CLIP_NORMAL_FORCE, b.force, b.torque, wall_stats, self.with_tangential,
+                   self.with_rolling)
         s = self.stats
         s.contacts = int(pair_stats[STAT_CONTACTS])
         s.wall_contacts = int(wall_stats[STAT_CONTACTS])

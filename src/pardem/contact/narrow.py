@@ -48,6 +48,7 @@ import math
 import numpy as np
 from numba import njit
 
+from pardem.jit import kernel
 from pardem.shapes.kernels import (plain_separable_grad, plain_separable_grad_hess, shape_function_grad,
                                    shape_function_grad_hess)
 from pardem.contact import defaults
@@ -101,7 +102,7 @@ def make_workspace():
 # --------------------------------------------------------------------------- poses
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def element_pose(position, body_quat, elem_offset, elem_quat, body_rot, quat_buf, origin, rot):
     """World origin and rotation of an element: x = position + R_b offset, R = R_b R_e.
 
@@ -115,10 +116,23 @@ def element_pose(position, body_quat, elem_offset, elem_quat, body_rot, quat_buf
     quat_to_matrix(quat_buf, rot)
 
 
+@kernel(inline="always")
+def pose_element(body_rot, position, elem_rot, offset, rot_out, origin_out):
+    """World rotation R_b R_e and origin x + R_b offset of an element from its body's
+    rotation matrix (element_pose without the quaternions)."""
+    for r in range(3):
+        for c in range(3):
+            rot_out[r, c] = (body_rot[r, 0] * elem_rot[0, c] + body_rot[r, 1] * elem_rot[1, c]
+                             + body_rot[r, 2] * elem_rot[2, c])
+    for d in range(3):
+        origin_out[d] = (position[d] + body_rot[d, 0] * offset[0] + body_rot[d, 1] * offset[1]
+                         + body_rot[d, 2] * offset[2])
+
+
 # ------------------------------------------------------------------ shape in world
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def to_own_frame(origin, rot, X):
     """R^T (X - origin) as a tuple (x, y, z)."""
     dx = X[0] - origin[0]
@@ -131,7 +145,7 @@ def to_own_frame(origin, rot, X):
     )
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def blockiness_root(h, exponent):
     """h^(1/exponent) for h >= 0: square roots for exponent 2 and 4 (common blockiness), pow otherwise."""
     if exponent == 2.0:
@@ -141,7 +155,7 @@ def blockiness_root(h, exponent):
     return h ** (1.0 / exponent)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def common_exponent_transform(F, grad, hess, exponent):
     """G = (F + 1)^(1/m) - 1 with grad G, Hess G in place (physics.md, distance-like G).
 
@@ -163,14 +177,14 @@ def common_exponent_transform(F, grad, hess, exponent):
     return root - 1.0
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def to_parent_frame(origin, rot, x, out):
     """out = origin + R x (inverse of to_own_frame)."""
     for a in range(3):
         out[a] = origin[a] + rot[a, 0] * x[0] + rot[a, 1] * x[1] + rot[a, 2] * x[2]
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def relative_pose(o_i, R_i, o_j, R_j, o_ij, R_ij):
     """Pose of element j in element i's own frame: o_ij = R_i^T (o_j - o_i), R_ij = R_i^T R_j."""
     x, y, z = to_own_frame(o_i, R_i, o_j)
@@ -182,14 +196,14 @@ def relative_pose(o_i, R_i, o_j, R_j, o_ij, R_ij):
             R_ij[a, b] = R_i[0, a] * R_j[0, b] + R_i[1, a] * R_j[1, b] + R_i[2, a] * R_j[2, b]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def own_value_grad_hess(params, X, exponent, grad, hess):
     """G(X) with X in the element's own frame: no rotation needed (element i)."""
     F = shape_function_grad_hess(params, X[0], X[1], X[2], grad, hess)
     return common_exponent_transform(F, grad, hess, exponent)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def framed_value_grad_hess(params, origin, rot, X, exponent, g_own, h_own, grad, hess):
     """G(X) of an element posed (origin, rot) in the frame of X: grad = R g, hess = R H R^T."""
     x, y, z = to_own_frame(origin, rot, X)
@@ -222,7 +236,7 @@ def framed_value_grad_hess(params, origin, rot, X, exponent, g_own, h_own, grad,
 # ---------------------------------------------------------------- 4x4 linear solve
 
 
-@njit(cache=True)
+@kernel
 def solve_augmented_4x4(system):
     """Gaussian elimination with partial pivoting on system (4, 5) = [M | rhs], in place.
 
@@ -263,7 +277,7 @@ def solve_augmented_4x4(system):
     return smallest_pivot / largest
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, mu, system):
     """Scaled Eq. 13 in system (4, 5) for the unknowns (dX / scale, dlambda); returns max |M|.
 
@@ -287,7 +301,7 @@ def fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, mu,
     return largest
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale):
     """|r|^2 and max |r| of the scaled residual of Eq. 12."""
     l2 = lam * lam
@@ -304,7 +318,7 @@ def residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale):
 # ------------------------------------------------------------------------- Newton
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def taylor_step(G, grad, hess, d0, d1, d2):
     """Second-order model of G at X + d from (G, grad, hess) at X; grad becomes grad + hess d.
 
@@ -320,7 +334,7 @@ def taylor_step(G, grad, hess, d0, d1, d2):
     return value
 
 
-@njit(cache=True)
+@kernel
 def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system):
     """Solve Eq. 12 by the capped, line-searched, regularised Newton iteration of Eq. 13.
 
@@ -408,13 +422,13 @@ def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
 # times the separable arithmetic; benchmarks/README.md, "Narrow phase").
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def is_plain_separable(params):
     """r+ = r- on every axis and n1 = n2 (the plain fast path applies)."""
     return params[0] == params[1] and params[2] == params[3] and params[4] == params[5] and params[6] == params[7]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def plain_value_grad_diag(x, y, z, axes, n, exponent):
     """G at own-frame (x, y, z) of a plain n1 = n2 element, axes = reciprocal semi-axes.
 
@@ -431,14 +445,14 @@ def plain_value_grad_diag(x, y, z, axes, n, exponent):
     return root - 1.0, c * g0, c * g1, c * g2, c * d0, c * d1, c * d2, (inv_m - 1.0) / (h * c)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def plain_own(x, y, z, axes, n, exponent):
     """(G, gradient, Hessian upper triangle h00 h01 h02 h11 h12 h22) of element i, own frame."""
     G, g0, g1, g2, d0, d1, d2, w = plain_value_grad_diag(x, y, z, axes, n, exponent)
     return G, g0, g1, g2, d0 + w * g0 * g0, w * g0 * g1, w * g0 * g2, d1 + w * g1 * g1, w * g1 * g2, d2 + w * g2 * g2
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def plain_framed(x, y, z, pose, axes, n, exponent):
     """As plain_own for element j posed by pose = (o_ij, R_ij row-major) in i's frame."""
     ox, oy, oz, r00, r01, r02, r10, r11, r12, r20, r21, r22 = pose
@@ -468,7 +482,7 @@ def plain_framed(x, y, z, pose, axes, n, exponent):
     )
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def plain_residual(gi, gj, G_i, G_j, lam, scale):
     """residual_norm2 on gradient tuples."""
     l2 = lam * lam
@@ -482,7 +496,7 @@ def plain_residual(gi, gj, G_i, G_j, lam, scale):
     return total, worst
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def plain_fill_system(gi, hi, gj, hj, G_i, G_j, lam, scale, mu, system):
     """fill_newton_system from gradient and Hessian (upper triangle) tuples; returns max |M|."""
     l2 = lam * lam
@@ -505,7 +519,7 @@ def plain_fill_system(gi, hi, gj, hj, G_i, G_j, lam, scale, mu, system):
     return largest
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def plain_taylor(G, g, h, d0, d1, d2):
     """taylor_step on tuples: (G + g.d + d.H d / 2, g + H d)."""
     h0 = h[0] * d0 + h[1] * d1 + h[2] * d2
@@ -515,7 +529,7 @@ def plain_taylor(G, g, h, d0, d1, d2):
     return value, (g[0] + h0, g[1] + h1, g[2] + h2)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def plain_store(X, x, y, z, gi, gj, work):
     """Last iterate to X and the gradients to work rows 2 and 6 (midway_point_newton's contract)."""
     X[0] = x
@@ -526,7 +540,7 @@ def plain_store(X, x, y, z, gi, gj, work):
         work[6, a] = gj[a]
 
 
-@njit(cache=True)
+@kernel
 def plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system):
     """midway_point_newton for two plain n1 = n2 elements (is_plain_separable), on scalars.
 
@@ -609,7 +623,7 @@ def plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
     return False, max_iterations, lam, G_i, G_j
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def midway_solve(plain, p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system):
     """plain_midway_newton when plain, else midway_point_newton."""
     if plain:
@@ -617,7 +631,7 @@ def midway_solve(plain, p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
     return midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system)
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def sphere_midway_point(c_i, r_i, c_j, r_j, X):
     """Closed-form Eq. 12 for two spheres: X on the centre line at r_i / (r_i + r_j).
 
@@ -630,7 +644,7 @@ def sphere_midway_point(c_i, r_i, c_j, r_j, X):
     return math.sqrt(r_j / r_i)
 
 
-@njit(cache=True)
+@kernel
 def morph_params(params, radius, t, out):
     """Shape at morph parameter t in [0, 1]: semi-axes radius + t (r - radius), n = 2 + t (n - 2)."""
     for a in range(6):
@@ -639,7 +653,7 @@ def morph_params(params, radius, t, out):
     out[7] = 2.0 + t * (params[7] - 2.0)
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def pair_exponent(p_i, p_j, distance_min_blockiness):
     """Shared exponent m of G = (F + 1)^(1/m) - 1: min(n1) if max(n1) >= the switch, else 1."""
     if max(p_i[6], p_j[6]) >= distance_min_blockiness:
@@ -647,7 +661,7 @@ def pair_exponent(p_i, p_j, distance_min_blockiness):
     return 1.0
 
 
-@njit(cache=True)
+@kernel
 def cold_start_newton(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
     """Sphere start (sphere_midway_point) morphed over morph_steps shapes, then the true pair.
 
@@ -680,7 +694,7 @@ def cold_start_newton(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance
 # ------------------------------------------------------------------ surface points
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def own_gauge_step(G, slope, exponent, n1):
     """First Newton step towards the surface on the element's own gauge g = h^(1/n1) - 1.
 
@@ -696,7 +710,7 @@ def own_gauge_step(G, slope, exponent, n1):
     return -(gauge - 1.0) / (ratio * gauge / base * slope)
 
 
-@njit(cache=True)
+@kernel
 def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, plain):
     """t with X0 + t n on the surface, by 1-D Newton on the own gauge g = h^(1/n1) - 1.
 
@@ -740,7 +754,7 @@ def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, plai
     return t, False
 
 
-@njit(cache=True)
+@kernel
 def contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work):
     """Normal, overlap gamma - tau and midpoint contact point from a midway point X0
     inside both elements (i's frame; G, grad at X0 from the Newton solve).
@@ -765,7 +779,7 @@ def contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, 
     return gamma - tau, ok_i and ok_j
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal):
     """Negative separation estimate at a converged midway point outside both elements.
 
@@ -784,7 +798,7 @@ def separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal):
     return own_gauge_step(G_i, norm_i, exponent, p_i[6]) + own_gauge_step(G_j, norm_j, exponent, p_j[6])
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def sphere_contact(c_i, r_i, c_j, r_j, normal, point):
     """Analytic sphere-sphere contact: overlap r_i + r_j - d, normal (c_j - c_i)/d,
     point midway between the surface points c_i + r_i n and c_j - r_j n.
@@ -809,7 +823,7 @@ def sphere_contact(c_i, r_i, c_j, r_j, normal, point):
     return r_i + r_j - d
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def is_sphere(params):
     """n1 = n2 = 2 and all six semi-axes equal."""
     if params[6] != 2.0 or params[7] != 2.0:
@@ -820,7 +834,7 @@ def is_sphere(params):
     return True
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
     """Contact of one element pair in world coordinates (solve_element_pair_on), on the
     plain scalar path when both elements are is_plain_separable."""
@@ -828,7 +842,7 @@ def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tol
     return solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
 
 
-@njit(cache=True)
+@kernel
 def solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
     """Contact of one element pair in world coordinates, with the full fallback chain.
 
@@ -875,7 +889,8 @@ def solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam,
         iterations += its
         if ok and G_i >= 0.0:
             overlap = separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal_own)
-            point_own[:] = X_own
+            for a in range(3):
+                point_own[a] = X_own[a]
         elif ok:
             overlap, ok = contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)
         if not ok:
@@ -885,7 +900,8 @@ def solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam,
         iterations += its
         if converged and G_i >= 0.0:
             overlap = separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal_own)
-            point_own[:] = X_own
+            for a in range(3):
+                point_own[a] = X_own[a]
             ok = True
         elif converged:
             overlap, ok = contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X_own, G_i, grad_i, G_j, grad_j, length_tolerance, normal_own, point_own, work)

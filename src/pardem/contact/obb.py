@@ -25,6 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pardem.contact.narrow import pose_element
+from pardem.jit import kernel
 from pardem.shapes.kernels import support_point
 from pardem.shapes.quaternion import quat_to_matrix
 
@@ -36,7 +38,7 @@ N_SUPPORT_AXES = N_AXES + 1
 PARALLEL_TOL = 1e-12
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def _gap_on_axis(axis_index, rot_i, half_i, rot_j, half_j, centre_gap):
     """Gap (> 0: separated) of the two boxes along one axis, scaled by |axis|.
 
@@ -85,7 +87,7 @@ def obb_separating_axis(rot_i, centre_i, half_i, rot_j, centre_j, half_j, cached
     return box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached_axis)
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached_axis):
     if 0 <= cached_axis < N_AXES:
         if _gap_on_axis(cached_axis, rot_i, half_i, rot_j, half_j, centre_gap) > 0.0:
@@ -97,7 +99,7 @@ def box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached_axis):
     return NO_AXIS
 
 
-@njit(cache=True)
+@kernel
 def _axis_vector(axis_index, rot_i, rot_j, origin_gap, out):
     """Axis k of the box family (see the module doc), or the origin line for k = 15."""
     if axis_index < 3:
@@ -117,7 +119,7 @@ def _axis_vector(axis_index, rot_i, rot_j, origin_gap, out):
             out[d] = origin_gap[d]
 
 
-@njit(cache=True)
+@kernel
 def _support_gap(axis_index, params_i, rot_i, params_j, rot_j, origin_gap, axis, local, point):
     """Gap of the true element shapes along one axis (> 0: separated), scaled by |axis|."""
     _axis_vector(axis_index, rot_i, rot_j, origin_gap, axis)
@@ -140,7 +142,7 @@ def _support_gap(axis_index, params_i, rot_i, params_j, rot_j, origin_gap, axis,
     return abs(along) - reach * (1.0 + 1e-12)
 
 
-@njit(cache=True)
+@kernel
 def _support_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis,
                              axis, local, point):
     """SUPPORT_AXIS + k of a separating axis of the true shapes, or NO_AXIS."""
@@ -158,17 +160,11 @@ def _support_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cache
     return NO_AXIS
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def pose_element_box(body_rot, position, elem_rot, offset, box_lo, box_hi, rot_out, origin_out,
-                  centre_out, half_out):
+                     centre_out, half_out):
     """World axes, origin, box centre and half extents of one element."""
-    for r in range(3):
-        for c in range(3):
-            rot_out[r, c] = (body_rot[r, 0] * elem_rot[0, c] + body_rot[r, 1] * elem_rot[1, c]
-                             + body_rot[r, 2] * elem_rot[2, c])
-    for d in range(3):
-        origin_out[d] = (position[d] + body_rot[d, 0] * offset[0] + body_rot[d, 1] * offset[1]
-                         + body_rot[d, 2] * offset[2])
+    pose_element(body_rot, position, elem_rot, offset, rot_out, origin_out)
     for d in range(3):
         half_out[d] = 0.5 * (box_hi[d] - box_lo[d])
     for d in range(3):

@@ -12,11 +12,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pardem.jit import kernel
 from pardem.contact.narrow import element_pose
 from pardem.shapes.kernels import support_point
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def element_wall_contact(params, origin, rot, wall_point, wall_normal, own_buf, normal, point):
     """Overlap of one element (world origin, rotation) with a plane; writes normal, point."""
     # -m in the element's own frame: R^T (-m)
@@ -33,6 +34,19 @@ def element_wall_contact(params, origin, rot, wall_point, wall_normal, own_buf, 
     for a in range(3):
         normal[a] = -wall_normal[a]
         point[a] += 0.5 * overlap * wall_normal[a]
+    return overlap
+
+
+@kernel(inline="always")
+def sphere_wall_contact(centre, radius, wall_point, wall_normal, normal, point):
+    """element_wall_contact of a sphere in closed form: the deepest point is c - r m."""
+    height = 0.0
+    for a in range(3):
+        height += (centre[a] - wall_point[a]) * wall_normal[a]
+    overlap = radius - height
+    for a in range(3):
+        normal[a] = -wall_normal[a]
+        point[a] = centre[a] - (radius - 0.5 * overlap) * wall_normal[a]
     return overlap
 
 

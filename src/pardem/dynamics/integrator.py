@@ -25,14 +25,14 @@ and |q| = 1 to round-off; the energy error of the splitting is O(dt^2) and bound
 of the world angular momentum.
 """
 import numpy as np
-from numba import njit
 
+from pardem.jit import kernel
 from pardem.dynamics.rotation import (quat_multiply, quat_multiply_conjugate,
                                       quat_normalize, quat_rotate_inverse_xyz,
                                       quat_rotate_xyz, quat_turn_about_own_axis)
 
 
-@njit(cache=True)
+@kernel
 def _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, axis, dt):
     """Exact flow of H_k = L_k^2 / (2 I_k) for time dt: the body turns about its axis k at
     rate L_k / I_k (q updated in place) while its body-frame momentum turns the opposite
@@ -53,7 +53,7 @@ def _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, axis, dt):
     return l0, l1, l2
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def rotate_free(q, angular_momentum, inv_inertia, dt):
     """Advance the principal quaternion q (in place) by one NO_SQUISH free-rotor step of
     length dt at fixed world angular momentum (splitting of Miller et al. 2002)."""
@@ -73,14 +73,14 @@ def rotate_free(q, angular_momentum, inv_inertia, dt):
 SPHERICAL_TOP_TOLERANCE = 1e-12
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _is_spherical_top(inv_inertia):
     low = min(inv_inertia[0], min(inv_inertia[1], inv_inertia[2]))
     high = max(inv_inertia[0], max(inv_inertia[1], inv_inertia[2]))
     return high - low <= SPHERICAL_TOP_TOLERANCE * high
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def rotate_spherical_top(q, angular_momentum, inv_moment, dt):
     """Exact free rotation of a body with three equal principal moments (a sphere, a
     cube-like superquadric): it turns at the constant omega = L / I about the fixed world
@@ -103,7 +103,7 @@ def rotate_spherical_top(q, angular_momentum, inv_moment, dt):
     quat_normalize(q)
 
 
-@njit(cache=True)
+@kernel
 def kick(velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick):
     """Half-step kick over all rows: v += (F/m + g) dt_kick, L += torque dt_kick.
 
@@ -116,7 +116,7 @@ def kick(velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick):
             angular_momentum[b, k] += torque[b, k] * dt_kick
 
 
-@njit(cache=True)
+@kernel
 def drift_rotate(position, velocity, quaternion, angular_momentum, inv_inertia, inv_mass,
                  dt):
     """Full-step drift x += v dt and free rotation of q_p over all rows (frozen bodies,
@@ -132,16 +132,17 @@ def drift_rotate(position, velocity, quaternion, angular_momentum, inv_inertia, 
             rotate_free(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def angular_velocity_from_momentum(q, angular_momentum, inv_inertia, out):
-    """World angular velocity omega = R diag(1/I) R^T L of one body."""
+    """World angular velocity omega = R diag(1/I) R^T L of one body (out may be
+    angular_momentum)."""
     l0, l1, l2 = quat_rotate_inverse_xyz(q, angular_momentum[0], angular_momentum[1],
                                          angular_momentum[2])
     out[0], out[1], out[2] = quat_rotate_xyz(q, l0 * inv_inertia[0], l1 * inv_inertia[1],
                                              l2 * inv_inertia[2])
 
 
-@njit(cache=True)
+@kernel
 def momentum_from_angular_velocity(q, angular_velocity, inv_inertia, out):
     """World angular momentum L = R diag(I) R^T omega of one body."""
     w0, w1, w2 = quat_rotate_inverse_xyz(q, angular_velocity[0], angular_velocity[1],
@@ -150,7 +151,7 @@ def momentum_from_angular_velocity(q, angular_velocity, inv_inertia, out):
                                              w2 / inv_inertia[2])
 
 
-@njit(cache=True)
+@kernel
 def angular_velocities(quaternion, angular_momentum, inv_inertia, out):
     """World angular velocities of all rows (for contact forces and output)."""
     for b in range(quaternion.shape[0]):
@@ -158,7 +159,7 @@ def angular_velocities(quaternion, angular_momentum, inv_inertia, out):
                                        out[b])
 
 
-@njit(cache=True)
+@kernel
 def angular_momenta(quaternion, angular_velocity, inv_inertia, out):
     """World angular momenta of all rows from world angular velocities (scene input)."""
     for b in range(quaternion.shape[0]):
@@ -166,7 +167,7 @@ def angular_momenta(quaternion, angular_velocity, inv_inertia, out):
                                        out[b])
 
 
-@njit(cache=True)
+@kernel
 def rotational_energy(q, angular_momentum, inv_inertia):
     """T = sum_k L_k^2 / (2 I_k) with L in the principal frame."""
     l0, l1, l2 = quat_rotate_inverse_xyz(q, angular_momentum[0], angular_momentum[1],
@@ -175,20 +176,20 @@ def rotational_energy(q, angular_momentum, inv_inertia):
                   + l2 * l2 * inv_inertia[2])
 
 
-@njit(cache=True)
+@kernel
 def own_quaternion(principal_quat, shape_principal_quat, out):
     """Own-frame orientation q = q_p (x) conj(q_a) from the principal one, where q_a
     (ShapeTable.shape_principal_quat) maps the principal axes into the own frame."""
     quat_multiply_conjugate(principal_quat, shape_principal_quat, out)
 
 
-@njit(cache=True)
+@kernel
 def principal_quaternion(own_quat, shape_principal_quat, out):
     """Principal-frame orientation q_p = q (x) q_a from the own-frame one."""
     quat_multiply(own_quat, shape_principal_quat, out)
 
 
-@njit(cache=True)
+@kernel
 def predict_velocities(quaternion, velocity, angular_momentum, force, torque, inv_mass,
                        inv_inertia, gravity, dt_half, velocity_out, angular_velocity_out):
     """End-of-step velocities v(t+dt) ~ v(t+dt/2) + dt/2 a(t) and the matching world
@@ -198,11 +199,11 @@ def predict_velocities(quaternion, velocity, angular_momentum, force, torque, in
     half-step velocity; a velocity-dependent force (Hertz damping, Eqs. 15 and 17) fed
     with it is first-order accurate in dt. The prediction makes it second order
     (restitution error at t_c/50, e = 0.1: see benchmarks/bench_timestep.py)."""
-    momentum = np.empty(3)
     for b in range(velocity.shape[0]):
         scale = dt_half if inv_mass[b] != 0.0 else 0.0
         for k in range(3):
             velocity_out[b, k] = velocity[b, k] + scale * (force[b, k] * inv_mass[b] + gravity[k])
-            momentum[k] = angular_momentum[b, k] + scale * torque[b, k]
-        angular_velocity_from_momentum(quaternion[b], momentum, inv_inertia[b],
+            # the predicted momentum, turned in place into the angular velocity below
+            angular_velocity_out[b, k] = angular_momentum[b, k] + scale * torque[b, k]
+        angular_velocity_from_momentum(quaternion[b], angular_velocity_out[b], inv_inertia[b],
                                        angular_velocity_out[b])

@@ -6,10 +6,11 @@ caller-owned arrays so that per-body loops allocate nothing; every function tole
 ``out`` being the same array as an input.
 """
 import numpy as np
-from numba import njit
+
+from pardem.jit import kernel
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def quat_multiply(a, b, out):
     """Hamilton product out = a (x) b: rotating by b first, then by a."""
     w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
@@ -22,7 +23,7 @@ def quat_multiply(a, b, out):
     out[3] = z
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def quat_multiply_conjugate(a, b, out):
     """out = a (x) conj(b), e.g. the own-frame quaternion from the principal one."""
     w = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
@@ -35,7 +36,7 @@ def quat_multiply_conjugate(a, b, out):
     out[3] = z
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def quat_normalize(q):
     """Scale q to unit length in place (removes round-off drift)."""
     inv_norm = 1.0 / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
@@ -45,7 +46,7 @@ def quat_normalize(q):
     q[3] *= inv_norm
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def quat_rotate_xyz(q, vx, vy, vz):
     """R(q) (vx, vy, vz) as a tuple; v' = v + 2 w (u x v) + 2 u x (u x v), u = q_vec."""
     w, ux, uy, uz = q[0], q[1], q[2], q[3]
@@ -57,7 +58,7 @@ def quat_rotate_xyz(q, vx, vy, vz):
             vz + w * tz + (ux * ty - uy * tx))
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def quat_rotate_inverse_xyz(q, vx, vy, vz):
     """R(q)^T (vx, vy, vz) as a tuple: a world vector expressed in the rotated frame."""
     w, ux, uy, uz = q[0], -q[1], -q[2], -q[3]
@@ -69,19 +70,19 @@ def quat_rotate_inverse_xyz(q, vx, vy, vz):
             vz + w * tz + (ux * ty - uy * tx))
 
 
-@njit(cache=True)
+@kernel
 def quat_rotate(q, v, out):
     """out = R(q) v."""
     out[0], out[1], out[2] = quat_rotate_xyz(q, v[0], v[1], v[2])
 
 
-@njit(cache=True)
+@kernel
 def quat_rotate_inverse(q, v, out):
     """out = R(q)^T v."""
     out[0], out[1], out[2] = quat_rotate_inverse_xyz(q, v[0], v[1], v[2])
 
 
-@njit(cache=True)
+@kernel
 def quat_turn_about_own_axis(q, axis, angle):
     """q <- q (x) (cos(angle/2), sin(angle/2) e_axis): turn the frame by angle about its
     own axis ``axis`` (0, 1 or 2), in place."""

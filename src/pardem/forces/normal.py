@@ -16,7 +16,8 @@ closed form; ``restitution_from_damping(c_n, clipped=True)`` computes it from th
 dimensionless impact ODE, which depends on C_n alone (the law is velocity-independent).
 """
 import numpy as np
-from numba import njit
+
+from pardem.jit import kernel
 
 SQRT_5_6 = np.sqrt(5.0 / 6.0)
 HERTZ_CONTACT_TIME_FACTOR = 2.9433  # t_c = 2.9433 delta_max / v for Hertz (physics.md)
@@ -26,20 +27,20 @@ HERTZ_CONTACT_TIME_FACTOR = 2.9433  # t_c = 2.9433 delta_max / v for Hertz (phys
 CLIP_NORMAL_FORCE = True
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def hertz_elastic_force(delta, e_star, r_star):
     """F_n^e = 4/3 E* sqrt(R*) delta^(3/2) (seed Eq. 14)."""
     return (4.0 / 3.0) * e_star * np.sqrt(r_star) * delta * np.sqrt(delta)
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def hertz_damping_coefficient(delta, e_star, r_star, m_star, c_n):
     """c = C_n sqrt(8 m* E* sqrt(R* delta)) so that F_n^d = c v_n (seed Eq. 15 read as
     2 C_n sqrt(m* S_n), S_n = 2 E* sqrt(R* delta) the tangent normal stiffness)."""
     return c_n * np.sqrt(8.0 * m_star * e_star * np.sqrt(r_star * delta))
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def normal_force(delta, v_n, e_star, r_star, m_star, c_n, clip_attraction):
     """(f_n, f_n^e): total repulsive normal force on j along +n and its elastic part.
 
@@ -51,20 +52,20 @@ def normal_force(delta, v_n, e_star, r_star, m_star, c_n, clip_attraction):
     return total, elastic
 
 
-@njit(cache=True)
+@kernel
 def hertz_max_overlap(speed, e_star, r_star, m_star):
     """Undamped head-on impact: delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5)."""
     return (15.0 * m_star * speed * speed / (16.0 * e_star * np.sqrt(r_star))) ** 0.4
 
 
-@njit(cache=True)
+@kernel
 def hertz_contact_time(speed, e_star, r_star, m_star):
     """Undamped head-on impact: t_c = 2.9433 delta_max / v."""
     return HERTZ_CONTACT_TIME_FACTOR * hertz_max_overlap(speed, e_star, r_star,
                                                          m_star) / speed
 
 
-@njit(cache=True)
+@kernel
 def restitution_from_damping_unclipped(c_n):
     """e = exp(-pi |beta| / sqrt(1 - beta^2)), |beta| = C_n / sqrt(5/6), exact for the
     unclipped law; C_n >= sqrt(5/6) is overdamped (e = 0)."""
@@ -74,14 +75,14 @@ def restitution_from_damping_unclipped(c_n):
     return np.exp(-np.pi * beta / np.sqrt(1.0 - beta * beta))
 
 
-@njit(cache=True)
+@kernel
 def damping_from_restitution_unclipped(e):
     """C_n = sqrt(5/6) |beta|, beta = ln e / sqrt(ln^2 e + pi^2) (inverse of the above)."""
     log_e = np.log(e)
     return SQRT_5_6 * abs(log_e) / np.sqrt(log_e * log_e + np.pi * np.pi)
 
 
-@njit(cache=True)
+@kernel
 def _clipped_impact_restitution(c_n, steps_per_unit_time):
     """Restitution of the clipped law from the dimensionless impact ODE (m* = E* = R* =
     v = 1): x'' = -max(4/3 x^1.5 + C_n sqrt(8) x^0.25 x', 0), x(0) = 0, x'(0) = 1, by RK4;
@@ -105,7 +106,7 @@ def _clipped_impact_restitution(c_n, steps_per_unit_time):
     return 0.0
 
 
-@njit(cache=True)
+@kernel
 def _clipped_acceleration(x, v, damping):
     """Overlap acceleration of the dimensionless clipped impact (x < 0 is free flight)."""
     if x <= 0.0:

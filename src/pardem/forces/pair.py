@@ -26,8 +26,8 @@ rolling law. ``select_pair_force`` picks one for a scene; loop kernels receive i
 first-class function argument and compile once per variant.
 """
 import numpy as np
-from numba import njit
 
+from pardem.jit import kernel
 from pardem.forces.effective import (effective_mass, effective_modulus,
                                      effective_radius, slip_ratio)
 from pardem.forces.normal import normal_force
@@ -51,7 +51,7 @@ def interaction_parameters(c_n, c_t, mu_s, mu_r, e_i, nu_i, e_j, nu_j):
                     dtype=np.float64)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                 interaction, history, dt, clip_attraction, force_i, torque_i, torque_j,
                 with_tangential, with_rolling):
@@ -99,7 +99,7 @@ def _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
     return f_n
 
 
-@njit(cache=True)
+@kernel
 def pair_force_normal(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                       interaction, history, dt, clip_attraction, force_i, torque_i,
                       torque_j):
@@ -110,7 +110,7 @@ def pair_force_normal(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effect
                        torque_j, False, False)
 
 
-@njit(cache=True)
+@kernel
 def pair_force_friction(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                         interaction, history, dt, clip_attraction, force_i, torque_i,
                         torque_j):
@@ -120,7 +120,7 @@ def pair_force_friction(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effe
                        torque_j, True, False)
 
 
-@njit(cache=True)
+@kernel
 def pair_force_rolling(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                        interaction, history, dt, clip_attraction, force_i, torque_i,
                        torque_j):
@@ -130,7 +130,7 @@ def pair_force_rolling(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effec
                        torque_j, False, True)
 
 
-@njit(cache=True)
+@kernel
 def pair_force_full(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                     interaction, history, dt, clip_attraction, force_i, torque_i,
                     torque_j):

@@ -1,9 +1,10 @@
 """Rolling resistance (seed Eq. 18)."""
 import numpy as np
-from numba import njit
+
+from pardem.jit import kernel
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def rolling_torque(wx, wy, wz, mu_r, radius, normal_force_abs):
     """M_r = -mu_r R |F_n| omega_rel / |omega_rel| on the body whose rotation relative to
     the other is omega_rel = (wx, wy, wz) (seed Eq. 18, with the sign that opposes it);

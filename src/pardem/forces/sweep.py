@@ -10,24 +10,26 @@ same, bit for bit, whatever rows or ranks the bodies live on.
 Bodies are posed by their PRINCIPAL quaternion (dynamics.integrator); the element table
 passed here is expressed in the principal frame (simulation.principal_element_table).
 
-Specialisation: `pair_sweep` takes the scene's flags (friction, rolling) and skips the
-terms a scene does not use; the wall sweep has four entry points with the flags
-inlined as literals (forces.pair does the same for one contact). Two spheres centred
-on their bodies skip the rotations, the box test and the Newton solve (closed form).
+Specialisation: `pair_sweep` and `wall_sweep` take the scene's flags (friction, rolling)
+and skip the terms a scene does not use. Two spheres centred on their bodies skip the
+rotations, the box test and the Newton solve (closed form).
+
+Each sweep is a thin allocating wrapper around a `pardem.jit.kernel` loop: the loop runs
+without reference counting, which made every array view an atomic operation.
 """
 import numpy as np
 from numba import njit
 
 from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
-                                   element_pose, solve_element_pair, sphere_contact,
+                                   pose_element, solve_element_pair, sphere_contact,
                                    to_own_frame)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
-from pardem.contact.walls import element_wall_contact
+from pardem.contact.walls import element_wall_contact, sphere_wall_contact
 from pardem.forces.normal import hertz_elastic_force
 from pardem.forces.pair import _pair_force
+from pardem.jit import kernel
 from pardem.shapes.kernels import support_point
-from pardem.shapes.quaternion import quat_to_matrix
 
 # Per-sweep statistics, returned as float64[N_STATS].
 STAT_CONTACTS = 0          # touching element pairs (or element-wall contacts)
@@ -47,7 +49,7 @@ STAT_SKIPPED = 10          # pairs skipped on their separation budget
 N_STATS = 11
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def separation_lower_bound(params_i, origin_i, rot_i, params_j, origin_j, rot_j, ux, uy, uz,
                            own):
     """A proven lower bound of the distance between two convex elements: the gap between
@@ -71,7 +73,7 @@ def separation_lower_bound(params_i, origin_i, rot_i, params_j, origin_j, rot_j,
     return reach_j - reach_i
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _closing_speed_bound(velocity, angular_velocity, bi, bj, reach_i, reach_j):
     """The fastest two elements can approach: |v_i - v_j| + |w_i| reach_i + |w_j| reach_j
     (reach: the element's farthest surface point from its body's centre of mass)."""
@@ -93,47 +95,64 @@ def new_stats() -> np.ndarray:
     return stats
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _clear_tangential(history_floats, k):
     history_floats[k, 0] = 0.0
     history_floats[k, 1] = 0.0
     history_floats[k, 2] = 0.0
 
 
+PAIR_SCRATCH_ROWS = 21
+
+
 @njit(cache=True)
-def pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mass,
-                body_material, elem_params, elem_offset, elem_quat, elem_equal_radius,
-                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats,
-                history_ints, tolerance, max_iterations, morph_steps,
-                distance_min_blockiness, dt, clip_attraction, force, torque, stats,
-                with_tangential, with_rolling):
+def pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
+               body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+               elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+               pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+               max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
+               force, torque, stats, with_tangential, with_rolling):
     """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
     accumulated into force and torque; with_tangential / with_rolling switch Eqs. 16-17 and
     18 (a scene without a term never evaluates it)."""
-    work = np.zeros((WORK_ROWS, 3))
-    system = np.zeros((4, 5))
-    morph = np.zeros((2, 8))
-    quat_buf = np.zeros(4)
-    body_rot_i = np.zeros((3, 3))
-    body_rot_j = np.zeros((3, 3))
-    elem_rot = np.zeros((3, 3))
-    rot_i = np.zeros((3, 3))
-    rot_j = np.zeros((3, 3))
-    origin_i = np.zeros(3)
-    origin_j = np.zeros(3)
-    centre_i = np.zeros(3)
-    centre_j = np.zeros(3)
-    half_i = np.zeros(3)
-    half_j = np.zeros(3)
-    centre_gap = np.zeros(3)
-    midway = np.zeros(3)
-    normal = np.zeros(3)
-    point = np.zeros(3)
-    effective = np.zeros(3)
-    force_i = np.zeros(3)
-    torque_i = np.zeros(3)
-    torque_j = np.zeros(3)
-    own = np.zeros(3)
+    _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
+                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+                pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+                max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
+                force, torque, stats, with_tangential, with_rolling,
+                np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
+                np.zeros((PAIR_SCRATCH_ROWS, 3)))
+
+
+@kernel
+def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
+                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+                pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+                max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
+                force, torque, stats, with_tangential, with_rolling,
+                work, system, morph, scratch):
+    """pair_sweep's loop, without reference counting (pardem.jit); work, system, morph:
+    the narrow-phase workspaces, scratch (PAIR_SCRATCH_ROWS, 3): one pair's poses and
+    vectors."""
+    rot_i = scratch[0:3]
+    rot_j = scratch[3:6]
+    origin_i = scratch[6]
+    origin_j = scratch[7]
+    centre_i = scratch[8]
+    centre_j = scratch[9]
+    half_i = scratch[10]
+    half_j = scratch[11]
+    centre_gap = scratch[12]
+    midway = scratch[13]
+    normal = scratch[14]
+    point = scratch[15]
+    effective = scratch[16]
+    force_i = scratch[17]
+    torque_i = scratch[18]
+    torque_j = scratch[19]
+    own = scratch[20]
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         if use_gap and history_floats[k, GAP] > 0.0:
@@ -155,31 +174,31 @@ def pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mas
                 history_floats[k, GAP] = -overlap
                 continue
         else:
-            quat_to_matrix(quaternion[bi], body_rot_i)
-            quat_to_matrix(quaternion[bj], body_rot_j)
-            quat_to_matrix(elem_quat[ei], elem_rot)
-            pose_element_box(body_rot_i, position[bi], elem_rot, elem_offset[ei], elem_box_lo[ei],
-                             elem_box_hi[ei], rot_i, origin_i, centre_i, half_i)
-            quat_to_matrix(elem_quat[ej], elem_rot)
-            pose_element_box(body_rot_j, position[bj], elem_rot, elem_offset[ej], elem_box_lo[ej],
-                             elem_box_hi[ej], rot_j, origin_j, centre_j, half_j)
-            for d in range(3):
-                centre_gap[d] = centre_j[d] - centre_i[d]
-            axis = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap,
-                                       history_ints[k, AXIS])
-            history_ints[k, AXIS] = axis
-            if axis != NO_AXIS:
-                history_ints[k, TOUCHING] = 0
-                _clear_tangential(history_floats, k)
+            body_rot_i = body_rot[bi]
+            pose_element_box(body_rot_i, position[bi], elem_rot[ei], elem_offset[ei],
+                             elem_box_lo[ei], elem_box_hi[ei], rot_i, origin_i, centre_i, half_i)
+            pose_element_box(body_rot[bj], position[bj], elem_rot[ej], elem_offset[ej],
+                             elem_box_lo[ej], elem_box_hi[ej], rot_j, origin_j, centre_j, half_j)
+            # the box test only screens pairs apart: one that touched last step goes
+            # straight to the solve (which finds it apart if it has separated)
+            if history_ints[k, TOUCHING] == 0:
                 for d in range(3):
-                    centre_gap[d] = origin_j[d] - origin_i[d]
-                length = np.sqrt(centre_gap[0] ** 2 + centre_gap[1] ** 2 + centre_gap[2] ** 2)
-                if length > 0.0:
-                    history_floats[k, GAP] = max(0.0, separation_lower_bound(
-                        elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
-                        centre_gap[0] / length, centre_gap[1] / length, centre_gap[2] / length,
-                        own))
-                continue
+                    centre_gap[d] = centre_j[d] - centre_i[d]
+                axis = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap,
+                                           history_ints[k, AXIS])
+                history_ints[k, AXIS] = axis
+                if axis != NO_AXIS:
+                    history_ints[k, TOUCHING] = 0
+                    _clear_tangential(history_floats, k)
+                    for d in range(3):
+                        centre_gap[d] = origin_j[d] - origin_i[d]
+                    length = np.sqrt(centre_gap[0] ** 2 + centre_gap[1] ** 2 + centre_gap[2] ** 2)
+                    if length > 0.0:
+                        history_floats[k, GAP] = max(0.0, separation_lower_bound(
+                            elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
+                            centre_gap[0] / length, centre_gap[1] / length,
+                            centre_gap[2] / length, own))
+                    continue
             warm = history_ints[k, WARM_VALID] != 0
             if warm:
                 for d in range(3):
@@ -240,30 +259,54 @@ def pair_sweep(pairs, position, quaternion, velocity, angular_velocity, body_mas
                                                                 effective[1]) * overlap
 
 
-@njit(cache=True, inline="always")
-def _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
-                body_material, elem_params, elem_offset, elem_quat, elem_equal_radius,
-                wall_point, wall_normal, wall_e_star, wall_interaction, history_floats,
+WALL_SCRATCH_ROWS = 12
+
+
+@njit(cache=True)
+def wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body_mass,
+               body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+               elem_centred_sphere, wall_point, wall_normal, wall_e_star, wall_interaction, history_floats,
+               history_ints, dt, clip_attraction, force, torque, stats, with_tangential,
+               with_rolling):
+    """Every element-wall candidate of a step (candidates: rows (body row, element,
+    wall)), contact laws accumulated into force and torque; a rigid, immovable flat wall
+    (R* = R_i, m* = m_i, physics.md). with_tangential / with_rolling as in pair_sweep."""
+    _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body_mass,
+                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                elem_centred_sphere, wall_point, wall_normal, wall_e_star, wall_interaction, history_floats,
                 history_ints, dt, clip_attraction, force, torque, stats, with_tangential,
-                with_rolling):
-    body_rot = np.zeros((3, 3))
-    quat_buf = np.zeros(4)
-    origin = np.zeros(3)
-    rot = np.zeros((3, 3))
-    own_buf = np.zeros(3)
-    normal = np.zeros(3)
-    point = np.zeros(3)
-    effective = np.zeros(3)
-    still = np.zeros(3)
-    force_i = np.zeros(3)
-    torque_i = np.zeros(3)
-    torque_wall = np.zeros(3)
+                with_rolling,
+                np.zeros((WALL_SCRATCH_ROWS, 3)))
+
+
+@kernel
+def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body_mass,
+                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                elem_centred_sphere, wall_point, wall_normal, wall_e_star, wall_interaction, history_floats,
+                history_ints, dt, clip_attraction, force, torque, stats, with_tangential,
+                with_rolling,
+                scratch):
+    """wall_sweep's loop, without reference counting (pardem.jit)."""
+    rot = scratch[0:3]
+    origin = scratch[3]
+    own_buf = scratch[4]
+    normal = scratch[5]
+    point = scratch[6]
+    effective = scratch[7]
+    still = scratch[8]  # the wall's (zero) velocity and angular velocity
+    force_i = scratch[9]
+    torque_i = scratch[10]
+    torque_wall = scratch[11]  # computed, unused: the wall takes no torque
     for k in range(candidates.shape[0]):
         b, e, w = candidates[k, 0], candidates[k, 1], candidates[k, 2]
-        element_pose(position[b], quaternion[b], elem_offset[e], elem_quat[e], body_rot,
-                     quat_buf, origin, rot)
-        overlap = element_wall_contact(elem_params[e], origin, rot, wall_point[w],
-                                       wall_normal[w], own_buf, normal, point)
+        if elem_centred_sphere[e]:
+            # a sphere at its body's centre: the deepest point is c - r m, no rotation
+            overlap = sphere_wall_contact(position[b], elem_params[e, 0], wall_point[w],
+                                          wall_normal[w], normal, point)
+        else:
+            pose_element(body_rot[b], position[b], elem_rot[e], elem_offset[e], rot, origin)
+            overlap = element_wall_contact(elem_params[e], origin, rot, wall_point[w],
+                                           wall_normal[w], own_buf, normal, point)
         if overlap <= 0.0:
             history_ints[k, TOUCHING] = 0
             _clear_tangential(history_floats, k)
@@ -288,62 +331,3 @@ def _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, bo
             stats[STAT_WORST_J] = -2.0 - w  # -2 - wall index: tells walls from bodies
         stats[STAT_ELASTIC_ENERGY] += 0.4 * hertz_elastic_force(overlap, effective[0],
                                                                 effective[1]) * overlap
-
-
-@njit(cache=True)
-def wall_sweep_normal(
-        candidates, position, quaternion, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
-        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
-        clip_attraction, force, torque, stats):
-    """Element-wall contacts, normal force only (Eqs. 14-15)."""
-    _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
-        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
-        clip_attraction, force, torque, stats, False, False)
-
-
-@njit(cache=True)
-def wall_sweep_friction(
-        candidates, position, quaternion, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
-        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
-        clip_attraction, force, torque, stats):
-    """Element-wall contacts, normal and tangential forces (Eqs. 14-17)."""
-    _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
-        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
-        clip_attraction, force, torque, stats, True, False)
-
-
-@njit(cache=True)
-def wall_sweep_rolling(
-        candidates, position, quaternion, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
-        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
-        clip_attraction, force, torque, stats):
-    """Element-wall contacts, normal force and rolling resistance (Eqs. 14, 15, 18)."""
-    _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
-        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
-        clip_attraction, force, torque, stats, False, True)
-
-
-@njit(cache=True)
-def wall_sweep_full(
-        candidates, position, quaternion, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
-        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
-        clip_attraction, force, torque, stats):
-    """Element-wall contacts, all terms (Eqs. 14-18)."""
-    _wall_sweep(candidates, position, quaternion, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_quat, elem_equal_radius, wall_point,
-        wall_normal, wall_e_star, wall_interaction, history_floats, history_ints, dt,
-        clip_attraction, force, torque, stats, True, True)
-
-
-def select_wall_sweep(tangential: bool, rolling: bool):
-    """The wall sweep specialised for a scene's terms (the flags inlined as literals)."""
-    name = {(False, False): "normal", (True, False): "friction",
-            (False, True): "rolling", (True, True): "full"}[(tangential, rolling)]
-    return globals()[f"wall_sweep_{name}"]

@@ -19,16 +19,17 @@ and the total is capped at Coulomb's |F_t| <= mu_s |f_n| with f_n the applied no
 force. The force on i is -F_t.
 """
 import numpy as np
-from numba import njit
+
+from pardem.jit import kernel
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def max_tangential_displacement(mu_s, slip_ratio, delta_n):
     """delta_t,max = mu_s s delta_n, s = E* / (4 G*) (effective.slip_ratio)."""
     return mu_s * slip_ratio * delta_n
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def project_history(history, normal):
     """Turn delta_t into the plane normal to the (unit) current normal, keeping its
     length (in place); a history parallel to the normal has no tangent direction and is
@@ -52,7 +53,7 @@ def project_history(history, normal):
     history[2] = tz * scale
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def advance_history(history, vt_x, vt_y, vt_z, dt, delta_t_max):
     """delta_t += v_t dt (seed, below Eq. 17), then cap |delta_t| at delta_t,max (in
     place); returns |delta_t|."""
@@ -69,7 +70,7 @@ def advance_history(history, vt_x, vt_y, vt_z, dt, delta_t_max):
     return length
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def tangential_force(history, history_length, vt_x, vt_y, vt_z, elastic_normal,
                      total_normal, m_star, mu_s, c_t, delta_t_max):
     """Tangential force on j (Eqs. 16-17 as in the module docstring) as (fx, fy, fz)."""

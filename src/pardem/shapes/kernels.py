@@ -26,12 +26,13 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from pardem.jit import kernel
+
 
 _MAX_INT_EXPONENT = 64.0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _int_power(t, n):
     """t**n for an integer n >= 0 by binary exponentiation (no exp/log)."""
     result = 1.0
@@ -43,7 +44,7 @@ def _int_power(t, n):
     return result
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _power(t, e, use_int):
     """t**e for t >= 0; by multiplication when e is a small non-negative integer."""
     if use_int and e == math.floor(e) and 0.0 <= e <= _MAX_INT_EXPONENT:
@@ -51,13 +52,13 @@ def _power(t, e, use_int):
     return t**e
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _octant_axis(coordinate, r_plus, r_minus):
     """Semi-axis of a poly-superquadric octant (seed Eqs. 3-11): r+ for coordinate >= 0."""
     return r_plus if coordinate >= 0.0 else r_minus
 
 
-@njit(cache=True)
+@kernel
 def _scaled_plane(X, Y, n2, use_int):
     """Split (X, Y) >= 0 into m = max(X, Y) and (tx, ty) = (X, Y) / m.
 
@@ -76,7 +77,7 @@ def _scaled_plane(X, Y, n2, use_int):
     return Y, tx, 1.0, _power(tx, n2 - 2.0, use_int), 1.0
 
 
-@njit(cache=True)
+@kernel
 def _nested_value(X, Y, Z, n1, n2, use_int):
     """h = (X^n2 + Y^n2)^(n1/n2) + Z^n1 = F + 1 (seed Eq. 1) for X, Y, Z >= 0."""
     m, tx, ty, px, py = _scaled_plane(X, Y, n2, use_int)
@@ -84,7 +85,7 @@ def _nested_value(X, Y, Z, n1, n2, use_int):
     return _power(m, n1, use_int) * _power(u, n1 / n2, use_int) + _power(Z, n1, use_int)
 
 
-@njit(cache=True)
+@kernel
 def _nested_grad(X, Y, Z, n1, n2, use_int, dh):
     """h(X, Y, Z) (seed Eq. 1, F + 1) and its gradient in (X, Y, Z) written to dh.
 
@@ -104,7 +105,7 @@ def _nested_grad(X, Y, Z, n1, n2, use_int, dh):
     return mn1 * m * uk1 * u + zn1 * Z
 
 
-@njit(cache=True)
+@kernel
 def _nested_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h):
     """h(X, Y, Z) (seed Eq. 1, F + 1), gradient dh and Hessian d2h in (X, Y, Z).
 
@@ -145,13 +146,13 @@ def _nested_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h):
 # no nested power and no in-plane scaling (the "separable" kernels below).
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _separable_value(X, Y, Z, n, use_int):
     """h = X^n + Y^n + Z^n (seed Eq. 1 with n1 = n2 = n) for X, Y, Z >= 0."""
     return _power(X, n, use_int) + _power(Y, n, use_int) + _power(Z, n, use_int)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _separable_grad(X, Y, Z, n, use_int, dh):
     """h = X^n + Y^n + Z^n and dh = n (X^(n-1), Y^(n-1), Z^(n-1))."""
     xn1 = _power(X, n - 2.0, use_int) * X
@@ -163,7 +164,7 @@ def _separable_grad(X, Y, Z, n, use_int, dh):
     return xn1 * X + yn1 * Y + zn1 * Z
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _separable_grad_hess(X, Y, Z, n, use_int, dh, d2h):
     """h = X^n + Y^n + Z^n, its gradient and its (diagonal) Hessian n (n-1) X^(n-2)."""
     xn2 = _power(X, n - 2.0, use_int)
@@ -190,7 +191,7 @@ def _separable_grad_hess(X, Y, Z, n, use_int, dh, d2h):
 # scalars (the narrow phase's fast path keeps them in registers, no arrays).
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def plain_separable_grad(x, y, z, ia, ib, ic, n):
     """F = |x ia|^n + |y ib|^n + |z ic|^n - 1 and its gradient, as (F, gx, gy, gz)."""
     X = abs(x) * ia
@@ -203,7 +204,7 @@ def plain_separable_grad(x, y, z, ia, ib, ic, n):
     return F, n * xn1 * math.copysign(ia, x), n * yn1 * math.copysign(ib, y), n * zn1 * math.copysign(ic, z)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def plain_separable_grad_hess(x, y, z, ia, ib, ic, n):
     """F, its gradient and its (diagonal) Hessian as (F, gx, gy, gz, hxx, hyy, hzz)."""
     X = abs(x) * ia
@@ -225,7 +226,7 @@ def plain_separable_grad_hess(x, y, z, ia, ib, ic, n):
     )
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _homogeneous_value(X, Y, Z, n1, n2, use_int):
     """h = F + 1 (seed Eq. 1): separable when n1 == n2, nested otherwise."""
     if n1 == n2:
@@ -233,7 +234,7 @@ def _homogeneous_value(X, Y, Z, n1, n2, use_int):
     return _nested_value(X, Y, Z, n1, n2, use_int)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _homogeneous_grad(X, Y, Z, n1, n2, use_int, dh):
     """h = F + 1 and its gradient in (X, Y, Z): separable when n1 == n2, nested otherwise."""
     if n1 == n2:
@@ -241,7 +242,7 @@ def _homogeneous_grad(X, Y, Z, n1, n2, use_int, dh):
     return _nested_grad(X, Y, Z, n1, n2, use_int, dh)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _homogeneous_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h):
     """h = F + 1, gradient and Hessian in (X, Y, Z): separable when n1 == n2, nested otherwise."""
     if n1 == n2:
@@ -249,7 +250,7 @@ def _homogeneous_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h):
     return _nested_grad_hess(X, Y, Z, n1, n2, use_int, dh, d2h)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _to_own_frame_derivatives(ex, ey, ez, grad, hess):
     """Chain rule X = |x|/a: d/dx = (sign(x)/a) d/dX, applied in place."""
     grad[0] *= ex
@@ -266,7 +267,7 @@ def _to_own_frame_derivatives(ex, ey, ez, grad, hess):
     hess[2, 1] = hess[1, 2]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _shape_function(p, x, y, z, use_int):
     a = _octant_axis(x, p[0], p[1])
     b = _octant_axis(y, p[2], p[3])
@@ -274,7 +275,7 @@ def _shape_function(p, x, y, z, use_int):
     return _homogeneous_value(abs(x) / a, abs(y) / b, abs(z) / c, p[6], p[7], use_int) - 1.0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _shape_function_grad(p, x, y, z, grad, use_int):
     a = _octant_axis(x, p[0], p[1])
     b = _octant_axis(y, p[2], p[3])
@@ -286,7 +287,7 @@ def _shape_function_grad(p, x, y, z, grad, use_int):
     return h - 1.0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _shape_function_grad_hess(p, x, y, z, grad, hess, use_int):
     a = _octant_axis(x, p[0], p[1])
     b = _octant_axis(y, p[2], p[3])
@@ -298,7 +299,7 @@ def _shape_function_grad_hess(p, x, y, z, grad, hess, use_int):
     return h - 1.0
 
 
-@njit(cache=True)
+@kernel
 def _distance_function_grad_hess(p, x, y, z, grad, hess, use_int):
     a = _octant_axis(x, p[0], p[1])
     b = _octant_axis(y, p[2], p[3])
@@ -333,25 +334,25 @@ def _distance_function_grad_hess(p, x, y, z, grad, hess, use_int):
     return size * radius - 1.0
 
 
-@njit(cache=True)
+@kernel
 def shape_function(p, x, y, z):
     """F(x, y, z) of seed Eq. 1 with octant semi-axes (Eqs. 3-11); F < 0 inside."""
     return _shape_function(p, x, y, z, True)
 
 
-@njit(cache=True)
+@kernel
 def shape_function_grad(p, x, y, z, grad):
     """F (seed Eq. 1) and its gradient, written to grad (float64[3])."""
     return _shape_function_grad(p, x, y, z, grad, True)
 
 
-@njit(cache=True)
+@kernel
 def shape_function_grad_hess(p, x, y, z, grad, hess):
     """F (seed Eq. 1), its gradient grad (float64[3]) and Hessian hess (float64[3, 3])."""
     return _shape_function_grad_hess(p, x, y, z, grad, hess, True)
 
 
-@njit(cache=True)
+@kernel
 def distance_function_grad_hess(p, x, y, z, grad, hess):
     """G = (F + 1)^(1/n1) - 1 (physics.md, r = 1) with gradient and Hessian.
 
@@ -362,7 +363,7 @@ def distance_function_grad_hess(p, x, y, z, grad, hess):
     return _distance_function_grad_hess(p, x, y, z, grad, hess, True)
 
 
-@njit(cache=True)
+@kernel
 def _dual_exponent_split(A, B, n):
     """Maximiser of A s + B t on s^n + t^n = 1 (s, t >= 0), by Hoelder's inequality.
 
@@ -381,7 +382,7 @@ def _dual_exponent_split(A, B, n):
     return sa * norm, sb * norm, largest * total * norm
 
 
-@njit(cache=True)
+@kernel
 def support_point(p, dx, dy, dz, out):
     """Surface point (own frame) maximising d . x, written to out (float64[3]).
 

@@ -5,7 +5,8 @@ The numpy helpers serve shape set-up; `quat_to_matrix` is the Numba twin for ker
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from pardem.jit import kernel
 
 
 def normalise_quaternion(q) -> np.ndarray:
@@ -55,7 +56,7 @@ def matrix_to_quaternion(rotation) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
-@njit(cache=True)
+@kernel(inline="always")
 def quat_to_matrix(q, out):
     """Write R(q) of the unit quaternion q (float64[4]) into out (float64[3, 3])."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -68,3 +69,10 @@ def quat_to_matrix(q, out):
     out[2, 0] = 2.0 * (x * z - w * y)
     out[2, 1] = 2.0 * (y * z + w * x)
     out[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+
+
+@kernel
+def quats_to_matrices(quaternions, out):
+    """quat_to_matrix of every row: quaternions (N, 4) into out (N, 3, 3)."""
+    for k in range(quaternions.shape[0]):
+        quat_to_matrix(quaternions[k], out[k])

@@ -1,0 +1,55 @@
+"""pardem.jit.kernel: cached Numba kernels without reference counting."""
+import numpy as np
+import pytest
+from numba import njit
+
+from pardem.jit import NO_REFCOUNT, kernel
+
+
+@njit
+def _row_sum(row):
+    return row[0] + row[1] + row[2]
+
+
+@kernel
+def _row_sums(values, out):
+    for k in range(values.shape[0]):
+        # a view handed to a call: with NRT an atomic incref / decref per row
+        out[k] = _row_sum(values[k])
+
+
+@njit
+def _row_sums_refcounted(values, out):
+    for k in range(values.shape[0]):
+        out[k] = _row_sum(values[k])
+
+
+def _llvm(dispatcher):
+    return dispatcher.inspect_llvm(dispatcher.signatures[0])
+
+
+def test_kernel_takes_views_without_reference_counting():
+    values = np.arange(12.0).reshape(4, 3)
+    out = np.zeros(4)
+    _row_sums(values, out)
+    np.testing.assert_array_equal(out, values.sum(axis=1))
+    assert NO_REFCOUNT == {"_nrt": False}, "this Numba has no _nrt option: kernels run refcounted"
+    _row_sums_refcounted(values, out)
+    # the control proves the check can fail: the ordinary njit loop increfs its views
+    assert "NRT_incref" in _llvm(_row_sums_refcounted)
+    assert "NRT_incref" not in _llvm(_row_sums)
+
+
+def test_kernel_refuses_to_allocate():
+    @kernel
+    def allocating(n):
+        return np.zeros(n).sum()
+
+    with pytest.raises(Exception, match="NRT|Only accept returning of array"):
+        allocating(3)
+
+
+def test_hot_sweeps_are_kernels():
+    from pardem.forces import sweep
+    for loop in (sweep._pair_sweep, sweep._wall_sweep):
+        assert loop.targetoptions.get("_nrt") is False
