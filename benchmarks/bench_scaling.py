@@ -35,6 +35,7 @@ def main() -> None:
         write_checkpoint(checkpoint, sim)
     sim = Simulation.from_checkpoint(scene, read_checkpoint(checkpoint), comm=comm)
     sim.step(10)  # compile, first rebuild
+    sim.balance()  # as a run does every balance_every (the checkpoint's slabs may be from another rank count)
     before = dict(sim.timings)
     bytes_before = sim.domain.bytes_exchanged
     comm.Barrier()

@@ -24,8 +24,13 @@ def _row_sums_refcounted(values, out):
         out[k] = _row_sum(values[k])
 
 
-def _llvm(dispatcher):
-    return dispatcher.inspect_llvm(dispatcher.signatures[0])
+def _llvm(dispatcher, *args):
+    """LLVM of a fresh, uncached compile with the dispatcher's options (a kernel loaded
+    from the on-disk cache has no IR to inspect)."""
+    options = {k: v for k, v in dispatcher.targetoptions.items() if k != "nopython"}
+    fresh = njit(**options)(dispatcher.py_func)
+    fresh(*args)
+    return fresh.inspect_llvm(fresh.signatures[0])
 
 
 def test_kernel_takes_views_without_reference_counting():
@@ -34,10 +39,9 @@ def test_kernel_takes_views_without_reference_counting():
     _row_sums(values, out)
     np.testing.assert_array_equal(out, values.sum(axis=1))
     assert NO_REFCOUNT == {"_nrt": False}, "this Numba has no _nrt option: kernels run refcounted"
-    _row_sums_refcounted(values, out)
     # the control proves the check can fail: the ordinary njit loop increfs its views
-    assert "NRT_incref" in _llvm(_row_sums_refcounted)
-    assert "NRT_incref" not in _llvm(_row_sums)
+    assert "NRT_incref" in _llvm(_row_sums_refcounted, values, out)
+    assert "NRT_incref" not in _llvm(_row_sums, values, out)
 
 
 def test_kernel_refuses_to_allocate():
