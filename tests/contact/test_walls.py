@@ -79,3 +79,25 @@ def test_rotated_element_against_plane_vs_surface_sampling(params):
         deepest = point[0] - 0.5 * overlap[0] * wall_normal
         F_deep, _ = ref.own_value_grad(params, (deepest - centre) @ R)
         assert abs(F_deep) < 1e-10
+
+
+def test_sphere_wall_closed_form_matches_the_support_point_contact():
+    from pardem.contact.walls import element_wall_contact, sphere_wall_contact
+    rng = np.random.default_rng(7)
+    params = np.array([0.3] * 6 + [2.0, 2.0])
+    for _ in range(20):
+        centre = rng.uniform(-1.0, 1.0, 3)
+        wall_normal = rng.standard_normal(3)
+        wall_normal /= np.linalg.norm(wall_normal)
+        wall_point = centre - wall_normal * rng.uniform(-0.1, 0.5)
+        rot = np.linalg.qr(rng.standard_normal((3, 3)))[0]
+        if np.linalg.det(rot) < 0:
+            rot[:, 0] *= -1.0
+        normal, point = np.zeros(3), np.zeros(3)
+        expected = element_wall_contact(params, centre, rot, wall_point, wall_normal, np.zeros(3), normal, point)
+        n2, p2 = np.zeros(3), np.zeros(3)
+        got = sphere_wall_contact(centre, 0.3, wall_point, wall_normal, n2, p2)
+        assert got == pytest.approx(expected, abs=1e-12)
+        assert got == pytest.approx(0.3 - (centre - wall_point) @ wall_normal, abs=1e-14)
+        np.testing.assert_allclose(n2, normal, atol=1e-14)
+        np.testing.assert_allclose(p2, point, atol=1e-12)

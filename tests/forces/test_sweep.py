@@ -82,3 +82,27 @@ def test_skipping_separated_pairs_does_not_change_the_trajectory():
     # amplifies such differences (1e-17 m at 2,500 steps, 3e-15 m at 4,000, 5e-10 m at
     # 5,700), as it would any round-off, so compare before that
     assert np.max(np.abs(with_skip - without)) < 1e-9 * 0.005
+
+
+def test_skipping_the_box_test_for_touching_pairs_gives_the_same_forces():
+    """The box test only screens pairs that are apart: running every pair through it
+    (as if none had touched last step) must give the same forces."""
+    sim = Simulation(parse_scene(SETTLING))
+    sim.step(4000)
+    assert sim.stats.contacts > 10
+    from pardem.contact.history import TOUCHING
+    floats = sim.pair_history.floats.copy()
+    ints = sim.pair_history.ints.copy()
+    wall_floats = sim.wall_history.floats.copy()  # the wall springs advance too
+    sim._compute_forces()
+    skipped = (sim.bodies.force.copy(), sim.bodies.torque.copy(), sim.stats.contacts)
+    sim.pair_history.floats[:] = floats
+    sim.pair_history.ints[:] = ints
+    sim.wall_history.floats[:] = wall_floats
+    touching = sim.pair_history.ints[:, TOUCHING] == 1
+    assert touching.sum() > 10
+    sim.pair_history.ints[:, TOUCHING] = 0
+    sim._compute_forces()
+    assert sim.stats.contacts == skipped[2]
+    np.testing.assert_allclose(sim.bodies.force, skipped[0], rtol=0, atol=1e-12 * np.abs(skipped[0]).max())
+    np.testing.assert_allclose(sim.bodies.torque, skipped[1], rtol=0, atol=1e-12 * np.abs(skipped[1]).max())

@@ -30,3 +30,14 @@ def test_quarter_turn_about_z_maps_x_to_y():
 def test_invalid_quaternions_raise(bad):
     with pytest.raises(ValueError):
         normalise_quaternion(bad)
+
+
+def test_batched_matrices_match_one_by_one():
+    from pardem.shapes.quaternion import quats_to_matrices
+    rng = np.random.default_rng(3)
+    quats = rng.standard_normal((17, 4))
+    quats /= np.linalg.norm(quats, axis=1)[:, None]
+    out = np.empty((17, 3, 3))
+    quats_to_matrices(quats, out)
+    for q, m in zip(quats, out):
+        np.testing.assert_allclose(m, quaternion_to_matrix(q), atol=1e-15)
