@@ -55,7 +55,8 @@ def interaction_parameters(c_n, c_t, mu_s, mu_r, e_i, nu_i, e_j, nu_j):
 def _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                 interaction, history, dt, clip_attraction, force_i, torque_i, torque_j,
                 with_tangential, with_rolling):
-    """Shared body of the pair kernels; returns the applied normal force f_n."""
+    """Shared body of the pair kernels; returns (f_n, F_n^e): the applied normal force
+    and its elastic part."""
     nx, ny, nz = normal[0], normal[1], normal[2]
     rix, riy, riz = point[0] - x_i[0], point[1] - x_i[1], point[2] - x_i[2]
     rjx, rjy, rjz = point[0] - x_j[0], point[1] - x_j[1], point[2] - x_j[2]
@@ -96,7 +97,7 @@ def _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
         torque_i[0] -= mx
         torque_i[1] -= my
         torque_i[2] -= mz
-    return f_n
+    return f_n, f_n_elastic
 
 
 @kernel
@@ -107,7 +108,7 @@ def pair_force_normal(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effect
     torque_j (about the centres of mass) and returns f_n."""
     return _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                        interaction, history, dt, clip_attraction, force_i, torque_i,
-                       torque_j, False, False)
+                       torque_j, False, False)[0]
 
 
 @kernel
@@ -117,7 +118,7 @@ def pair_force_friction(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effe
     """Normal and tangential forces (Eqs. 14-17); history updated in place."""
     return _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                        interaction, history, dt, clip_attraction, force_i, torque_i,
-                       torque_j, True, False)
+                       torque_j, True, False)[0]
 
 
 @kernel
@@ -127,7 +128,7 @@ def pair_force_rolling(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effec
     """Normal force and rolling resistance, no friction (Eqs. 14, 15, 18)."""
     return _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                        interaction, history, dt, clip_attraction, force_i, torque_i,
-                       torque_j, False, True)
+                       torque_j, False, True)[0]
 
 
 @kernel
@@ -137,7 +138,7 @@ def pair_force_full(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effectiv
     """All terms (Eqs. 14-18); history updated in place."""
     return _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                        interaction, history, dt, clip_attraction, force_i, torque_i,
-                       torque_j, True, True)
+                       torque_j, True, True)[0]
 
 
 def select_pair_force(tangential, rolling):

@@ -26,7 +26,6 @@ from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WOR
                                    to_own_frame)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.contact.walls import element_wall_contact, sphere_wall_contact
-from pardem.forces.normal import hertz_elastic_force
 from pardem.forces.pair import _pair_force
 from pardem.jit import kernel
 from pardem.shapes.kernels import support_point
@@ -239,11 +238,11 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
         effective[0] = e_star
         effective[1] = r_i * r_j / (r_i + r_j)
         effective[2] = body_mass[bi] * body_mass[bj] / (body_mass[bi] + body_mass[bj])
-        _pair_force(overlap, normal, point, position[bi], velocity[bi], angular_velocity[bi],
-                    position[bj], velocity[bj], angular_velocity[bj], effective,
-                    pair_interaction[body_material[bi], body_material[bj]],
-                    history_floats[k], dt, clip_attraction, force_i, torque_i, torque_j,
-                    with_tangential, with_rolling)
+        f_n, f_elastic = _pair_force(
+            overlap, normal, point, position[bi], velocity[bi], angular_velocity[bi],
+            position[bj], velocity[bj], angular_velocity[bj], effective,
+            pair_interaction[body_material[bi], body_material[bj]], history_floats[k], dt,
+            clip_attraction, force_i, torque_i, torque_j, with_tangential, with_rolling)
         for d in range(3):
             force[bi, d] += force_i[d]
             force[bj, d] -= force_i[d]
@@ -255,8 +254,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
             stats[STAT_MAX_OVERLAP_RATIO] = ratio
             stats[STAT_WORST_I] = bi
             stats[STAT_WORST_J] = bj
-        stats[STAT_ELASTIC_ENERGY] += 0.4 * hertz_elastic_force(overlap, effective[0],
-                                                                effective[1]) * overlap
+        stats[STAT_ELASTIC_ENERGY] += 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
 
 
 WALL_SCRATCH_ROWS = 12
@@ -316,10 +314,10 @@ def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body
         effective[0] = wall_e_star[w, body_material[b]]
         effective[1] = elem_equal_radius[e]
         effective[2] = body_mass[b]
-        _pair_force(overlap, normal, point, position[b], velocity[b], angular_velocity[b],
-                    point, still, still, effective, wall_interaction[w, body_material[b]],
-                    history_floats[k], dt, clip_attraction, force_i, torque_i, torque_wall,
-                    with_tangential, with_rolling)
+        f_n, f_elastic = _pair_force(
+            overlap, normal, point, position[b], velocity[b], angular_velocity[b], point,
+            still, still, effective, wall_interaction[w, body_material[b]], history_floats[k],
+            dt, clip_attraction, force_i, torque_i, torque_wall, with_tangential, with_rolling)
         for d in range(3):
             force[b, d] += force_i[d]
             torque[b, d] += torque_i[d]
@@ -329,5 +327,4 @@ def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body
             stats[STAT_MAX_OVERLAP_RATIO] = ratio
             stats[STAT_WORST_I] = b
             stats[STAT_WORST_J] = -2.0 - w  # -2 - wall index: tells walls from bodies
-        stats[STAT_ELASTIC_ENERGY] += 0.4 * hertz_elastic_force(overlap, effective[0],
-                                                                effective[1]) * overlap
+        stats[STAT_ELASTIC_ENERGY] += 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
