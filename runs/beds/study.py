@@ -27,6 +27,7 @@ INSERT_FILL of it), --t-end T.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import shlex
@@ -230,8 +231,10 @@ def held_at_rest(times: np.ndarray, relative: np.ndarray, criterion: RestCriteri
 
 
 def run_bed(scene_path: Path, seed: int, overrides: Overrides, criterion: RestCriterion, ranks: int,
-            work: Path, margin: float) -> RunResult:
-    """One bed and seed: run, extend until at rest (or give up), analyse the last frame."""
+            work: Path, margin: float, reuse: bool = False) -> RunResult:
+    """One bed and seed: run, extend until at rest (or give up), analyse the last frame.
+    reuse: take a finished run recorded in `work` (its <bed>-seed<seed>.json) instead of
+    running it again."""
     from pardem.analysis.bed import analyze_bed, bed_from_output
     from pardem.io.checkpoint import checkpoint_path_for
     from pardem.io.reader import open_output
@@ -245,20 +248,27 @@ def run_bed(scene_path: Path, seed: int, overrides: Overrides, criterion: RestCr
         raise ValueError("an extension must span the holding time (--extend >= --hold)")
     t_end = float(simulation["t_end"])
     scene_file = work / f"{bed}-seed{seed}.toml"
-    scene_file.write_text(toml_document(document))
-    output = work / f"{bed}-seed{seed}.h5"
-    wall = run_pardem(scene_file, output, ranks, restart=None)
-    times, relative = frame_kinetic_history(output)
-    extensions = 0
-    while not held_at_rest(times, relative, criterion) and extensions < criterion.max_extensions:
-        extensions += 1
-        t_end += criterion.extend
-        simulation["t_end"] = t_end
-        scene_file.write_text(toml_document(document))
-        restart = checkpoint_path_for(str(output))
-        output = work / f"{bed}-seed{seed}-ext{extensions}.h5"
-        wall += run_pardem(scene_file, output, ranks, restart=Path(restart))
+    record = work / f"{bed}-seed{seed}.json"  # the finished run, for --reuse
+    if reuse and record.exists():
+        done = json.loads(record.read_text())
+        output, wall = work / done["output"], float(done["wall_time"])
         times, relative = frame_kinetic_history(output)
+    else:
+        scene_file.write_text(toml_document(document))
+        output = work / f"{bed}-seed{seed}.h5"
+        wall = run_pardem(scene_file, output, ranks, restart=None)
+        times, relative = frame_kinetic_history(output)
+        extensions = 0
+        while not held_at_rest(times, relative, criterion) and extensions < criterion.max_extensions:
+            extensions += 1
+            t_end += criterion.extend
+            simulation["t_end"] = t_end
+            scene_file.write_text(toml_document(document))
+            restart = checkpoint_path_for(str(output))
+            output = work / f"{bed}-seed{seed}-ext{extensions}.h5"
+            wall += run_pardem(scene_file, output, ranks, restart=Path(restart))
+            times, relative = frame_kinetic_history(output)
+        record.write_text(json.dumps({"output": output.name, "wall_time": wall}))
     result = RunResult(bed, seed, held_at_rest(times, relative, criterion), float(times[-1]), wall,
                        float(relative[-1]), output)
     if result.at_rest:
@@ -500,12 +510,17 @@ def parse_arguments(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--label", default=None, help="title of the study in packing.md")
     parser.add_argument("--no-render", action="store_true", help="skip the bed images")
     parser.add_argument("--keep", type=Path, help="keep the runs' files in this folder")
+    parser.add_argument("--reuse", action="store_true",
+                        help="with --keep: take the runs already finished there instead of rerunning them")
     return parser.parse_args(argv)
 
 
 def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     args = parse_arguments(argv)
+    if args.reuse and args.keep is None:
+        print("study.py: --reuse needs --keep FOLDER (where the finished runs are)", file=sys.stderr)
+        return 2
     sys.path.insert(0, str(REPO / "src"))  # runnable without installing pardem
     scenes = sorted(BEDS_FOLDER.glob("*.toml"))
     if args.beds:
@@ -528,7 +543,8 @@ def main(argv: list[str] | None = None) -> int:
             family, parameters = describe_shape(tomllib.loads(scene_path.read_text()))
             summary = BedSummary(scene_path.stem, family, parameters)
             for seed in seeds:
-                result = run_bed(scene_path, seed, overrides, criterion, args.ranks, work, args.margin)
+                result = run_bed(scene_path, seed, overrides, criterion, args.ranks, work, args.margin,
+                                 args.reuse)
                 summary.runs.append(result)
                 state = (f"bulk {result.analysis.bulk_fraction:.4f} global {result.analysis.global_fraction:.4f} "
                          f"Z {result.analysis.coordination:.2f}" if result.at_rest else "NOT AT REST")

@@ -31,13 +31,21 @@ def test_bed_scene_passes_check(scene: Path) -> None:
 def test_study_end_to_end(tmp_path: Path) -> None:
     beds = ["sphere", "dumbbell"]
     # A relaxed rest threshold: the pipeline is under test here, not the settling.
-    completed = subprocess.run(
-        [sys.executable, str(BEDS / "study.py"), "--beds", *beds, "--count", "30", "--box-width", "0.025",
-         "--t-end", "0.1", "--seeds", "1", "--rest-threshold", "1e3", "--margin", "0.5", "--no-render",
-         "--docs", str(tmp_path)],
-        cwd=REPO, capture_output=True, text=True, timeout=150)
+    keep = tmp_path / "runs"
+    command = [sys.executable, str(BEDS / "study.py"), "--beds", *beds, "--count", "30", "--box-width",
+               "0.025", "--t-end", "0.1", "--seeds", "1", "--rest-threshold", "1e3", "--margin", "0.5",
+               "--no-render", "--docs", str(tmp_path), "--keep", str(keep)]
+    completed = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=150)
     assert completed.returncode == 0, completed.stdout[-3000:] + completed.stderr[-3000:]
     report = (tmp_path / "packing.md").read_text()
+    # --reuse takes the finished runs: no new output, the same rows
+    outputs = sorted(keep.glob("*.h5"))
+    again = subprocess.run(command + ["--reuse"], cwd=REPO, capture_output=True, text=True, timeout=150)
+    assert again.returncode == 0, again.stdout[-3000:] + again.stderr[-3000:]
+    assert sorted(keep.glob("*.h5")) == outputs
+    rows = [line for line in report.splitlines() if line.startswith(("| sphere |", "| dumbbell |"))]
+    assert rows == [line for line in (tmp_path / "packing.md").read_text().splitlines()
+                    if line.startswith(("| sphere |", "| dumbbell |"))]
     assert (tmp_path / "packing.png").stat().st_size > 1000
     assert "Reduced study" in report and "Total wall time of the study" in report
     for bed in beds:
