@@ -33,9 +33,11 @@ Robustness (docs/physics.md, "Contact detection"):
   over `morph_steps` intermediate shapes (semi-axes from the sphere radius, blockiness
   from 2, linearly), each solved to the loose MORPH_TOLERANCE.
 - Fallback chain, every step reported in the status code (never silently dropped):
-  warm start fails -> cold morphed start (STATUS_RETRY_CONVERGED); cold fails too ->
-  the last iterate if both G < 0 there (STATUS_LAST_ITERATE), else the contact of the
-  two equal-volume spheres (STATUS_SPHERE_FALLBACK).
+  warm start fails -> cold morphed start (STATUS_RETRY_CONVERGED); cold fails -> a second
+  cold start with RETRY_EXTRA_MORPH_STEPS more morph shapes and RETRY_ITERATION_FACTOR x
+  the iteration cap (STATUS_RETRY_CONVERGED); that fails too -> the last iterate if both
+  G < 0 there (STATUS_LAST_ITERATE), else the contact of the two equal-volume spheres
+  (STATUS_SPHERE_FALLBACK).
 Fast paths: two spheres (n1 = n2 = 2 and six equal semi-axes) are solved analytically;
 two plain elements (r+ = r- on every axis) with n1 = n2 each run the same iteration on
 scalars (plain_midway_newton; selected by is_plain_separable in solve_element_pair).
@@ -58,7 +60,7 @@ from pardem.shapes.quaternion import quat_to_matrix
 STATUS_CONVERGED = 0
 STATUS_LAST_ITERATE = 1
 STATUS_SPHERE_FALLBACK = 2
-STATUS_RETRY_CONVERGED = 3
+STATUS_RETRY_CONVERGED = 3  # a retry converged: cold after a failed warm start, or the finer cold schedule
 
 # Defaults chosen with benchmarks/bench_narrow.py (contact/defaults.py says why).
 DEFAULT_TOLERANCE = defaults.NEWTON_TOLERANCE
@@ -77,6 +79,9 @@ REGULARISATION = 1e-8  # mu / max |entry| of the regularised solve
 # step^2 << tolerance: it is taken without a confirming evaluation (midway_point_newton)
 PREDICTED_STEP_FACTOR = 0.1
 SURFACE_MAX_ITERATIONS = 60
+# The second cold attempt after a failed first one (benchmarks/README.md, stress suite).
+RETRY_EXTRA_MORPH_STEPS = 2
+RETRY_ITERATION_FACTOR = 2
 DENSITY_FLOOR = 1e-300  # keeps h^(1/m - 1) finite at an element's exact centre
 
 # rows of the (WORK_ROWS, 3) scratch array: 0 own-frame gradient, 1 previous X, 2/3-5 and
@@ -898,6 +903,12 @@ def solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam,
     if not ok:
         converged, its, lam, G_i, G_j = cold_start_newton(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X_own, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
         iterations += its
+        if not converged:
+            # finer morph, longer cap: rescues the rare cold pair (large size and aspect
+            # ratios) that the default schedule leaves short of tolerance
+            converged, its, lam, G_i, G_j = cold_start_newton(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X_own, tolerance, RETRY_ITERATION_FACTOR * max_iterations, morph_steps + RETRY_EXTRA_MORPH_STEPS, distance_min_blockiness, work, system, morph)
+            iterations += its
+            status = STATUS_RETRY_CONVERGED
         if converged and G_i >= 0.0:
             overlap = separation_estimate(p_i, p_j, exponent, G_i, grad_i, G_j, grad_j, normal_own)
             for a in range(3):
