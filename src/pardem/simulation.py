@@ -147,7 +147,9 @@ class Simulation:
         if same_axis and sim.domain.ranks == len(bounds) - 1:
             sim.domain.decomposition = SlabDecomposition(sim._axis, bounds)
         # Owners, ghosts and pairs as at the last build: from the positions then.
-        at_build = dict(stored, position=stored["position_at_build"].copy())  # not an alias
+        # copies: the run must not write into the checkpoint (it may start another run)
+        at_build = {name: np.array(values) for name, values in stored.items()}
+        at_build["position"] = at_build["position_at_build"].copy()
         owned = sim.domain.keep_owned(at_build)
         sim.bodies = Bodies.from_arrays(owned, len(owned["id"]))
         sim.pair_history = checkpoint.pair_history.involving(owned["id"], sides=2)

@@ -102,6 +102,21 @@ def test_a_restart_continues_the_run_bit_for_bit(tmp_path):
     assert restarted.stats.rebuilds == reference.stats.rebuilds
 
 
+def test_one_checkpoint_starts_two_runs_alike(tmp_path):
+    """A run restarted from a Checkpoint must not write into it: a second run from the
+    same object continues exactly like the first."""
+    scene = parse_scene(BED)
+    reference = Simulation(scene)
+    reference.step(FIRST_LEG)
+    write_checkpoint(tmp_path / "bed.restart.h5", reference)
+    checkpoint = read_checkpoint(tmp_path / "bed.restart.h5")
+    first = Simulation.from_checkpoint(scene, checkpoint)
+    first.step(SECOND_LEG)
+    second = Simulation.from_checkpoint(scene, checkpoint)
+    second.step(SECOND_LEG)
+    _assert_same_owned_state(second, first)
+
+
 @pytest.mark.mpi(min_size=2)
 def test_a_two_rank_checkpoint_restarts_on_one_rank_and_on_two(mpi_tmp_path):
     from mpi4py import MPI
