@@ -7,7 +7,6 @@ and no bodies, divided by the body count.
 Each measurement runs in a fresh process (peak RSS only grows).
 """
 import argparse
-import resource
 import subprocess
 import sys
 

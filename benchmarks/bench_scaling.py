@@ -9,15 +9,14 @@ SCENE.settled.restart.h5 beside /tmp; every call then restarts from that checkpo
 1 and 2 ranks time the same dense state (restarts are bit-identical on any rank count).
 """
 import argparse
-import pathlib
 import time
 
 import numpy as np
 from mpi4py import MPI
 
-from pardem.io.checkpoint import read_checkpoint, write_checkpoint
 from pardem.scene import load_scene
 from pardem.simulation import Simulation
+from settled import settled_checkpoint
 
 
 def main() -> None:
@@ -28,12 +27,8 @@ def main() -> None:
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
     scene = load_scene(args.scene)
-    checkpoint = pathlib.Path("/tmp") / (pathlib.Path(args.scene).stem + f".settled{args.settle}.restart.h5")
-    if not checkpoint.exists():
-        sim = Simulation(scene, comm=comm)
-        sim.step(args.settle)
-        write_checkpoint(checkpoint, sim)
-    sim = Simulation.from_checkpoint(scene, read_checkpoint(checkpoint), comm=comm)
+    sim = Simulation.from_checkpoint(scene, settled_checkpoint(scene, args.scene, args.settle, comm),
+                                     comm=comm)
     sim.step(10)  # compile, first rebuild
     sim.balance()  # as a run does every balance_every (the checkpoint's slabs may be from another rank count)
     before = dict(sim.timings)

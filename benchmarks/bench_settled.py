@@ -14,9 +14,9 @@ import pathlib
 import time
 
 import pardem
-from pardem.io.checkpoint import read_checkpoint, write_checkpoint
 from pardem.scene import load_scene
 from pardem.simulation import Simulation
+from settled import settled_checkpoint
 
 
 def main() -> None:
@@ -27,12 +27,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     scene = load_scene(args.scene)
-    checkpoint = pathlib.Path("/tmp") / (pathlib.Path(args.scene).stem + f".settled{args.settle}.restart.h5")
-    if not checkpoint.exists():
-        sim = Simulation(scene)
-        sim.step(args.settle)
-        write_checkpoint(checkpoint, sim)
-    sim = Simulation.from_checkpoint(scene, read_checkpoint(checkpoint))
+    sim = Simulation.from_checkpoint(scene, settled_checkpoint(scene, args.scene, args.settle))
     sim.step(20)  # compile (or load the cache), first rebuild
     runs = []
     for _ in range(args.repeat):

@@ -12,12 +12,11 @@ starts to flow, so the step's work changes with the physics. Median of --repeat 
 of --steps steps.
 """
 import argparse
-import pathlib
 import time
 
-from pardem.io.checkpoint import read_checkpoint, write_checkpoint
 from pardem.scene import load_scene
 from pardem.simulation import Simulation
+from settled import settled_checkpoint
 
 VARIANTS = (
     ("the scene's terms", {}),
@@ -34,12 +33,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     scene = load_scene(args.scene)
-    checkpoint = pathlib.Path("/tmp") / (pathlib.Path(args.scene).stem + f".settled{args.settle}.restart.h5")
-    if not checkpoint.exists():
-        sim = Simulation(scene)
-        sim.step(args.settle)
-        write_checkpoint(checkpoint, sim)
-    state = read_checkpoint(checkpoint)
+    state = settled_checkpoint(scene, args.scene, args.settle)
     print(f"{'variant':<26} {'ms/step':>8} {'forces ms':>10} {'ratio':>6}")
     reference = None
     for label, flags in VARIANTS:

@@ -27,8 +27,7 @@ from pardem.dynamics.timestep import choose_time_step
 from pardem.errors import RunError
 from pardem.forces.effective import effective_modulus, slip_ratio
 from pardem.forces.normal import CLIP_NORMAL_FORCE
-from pardem.forces.sweep import (N_STATS, STAT_CONTACTS, STAT_ELASTIC_ENERGY,
-                                 STAT_FAILED_I, STAT_FAILED_J, STAT_FAILURES,
+from pardem.forces.sweep import (STAT_CONTACTS, STAT_ELASTIC_ENERGY, STAT_FAILURES,
                                  STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO, STAT_SOLVES,
                                  STAT_WORST_I, STAT_WORST_J, new_stats, pair_sweep,
                                  wall_sweep)
@@ -55,8 +54,8 @@ class PrincipalElementTable:
 
     elem_params: np.ndarray
     elem_offset: np.ndarray
-    elem_quat: np.ndarray
-    elem_rot: np.ndarray  # (E, 3, 3): R(elem_quat), constant
+    elem_quat: np.ndarray  # (E, 4): element own frame -> body principal frame (insertion)
+    elem_rot: np.ndarray  # (E, 3, 3): the same as a matrix (the contact sweeps)
     elem_equal_radius: np.ndarray
     elem_box_lo: np.ndarray
     elem_box_hi: np.ndarray
@@ -72,14 +71,15 @@ class PrincipalElementTable:
         shape_of_elem = np.repeat(np.arange(table.n_shapes), np.diff(table.shape_elem_start))
         offset = np.empty((n_elem, 3))
         quat = np.empty((n_elem, 4))
+        rot = np.empty((n_elem, 3, 3))
         for e in range(n_elem):  # set-up only
             q_a = table.shape_principal_quat[shape_of_elem[e]]
             conj = q_a * np.array([1.0, -1.0, -1.0, -1.0])
             rotation = quaternion_to_matrix(q_a)
             offset[e] = rotation.T @ table.elem_offset[e]
             quat_multiply(conj, np.ascontiguousarray(table.elem_quat[e]), quat[e])
-        return cls(np.ascontiguousarray(table.elem_params), offset, quat,
-                   np.array([quaternion_to_matrix(q) for q in quat]).reshape(n_elem, 3, 3),
+            rot[e] = quaternion_to_matrix(quat[e])
+        return cls(np.ascontiguousarray(table.elem_params), offset, quat, rot,
                    np.ascontiguousarray(table.elem_equal_radius),
                    np.ascontiguousarray(table.elem_box_lo),
                    np.ascontiguousarray(table.elem_box_hi),
