@@ -22,11 +22,13 @@ from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORP
                                    solve_element_pair)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.shapes.quaternion import quat_to_matrix
+from pardem.shapes.table import kernel_array
 
 INSERT_GAP = 1e-3          # kept between inserted bodies, x the smaller equal-volume radius
 ATTEMPTS_PER_BODY = 2000   # candidates drawn per requested body before giving up
 BATCH = 4096               # candidates drawn from the stream at a time
 INSERT_TOLERANCE = 1e-8    # Newton tolerance of the exact overlap test
+INSERT_MAX_ITERATIONS = 60  # its iteration cap
 
 
 def random_unit_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -62,9 +64,11 @@ def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_qua
         return False
     overlap, status, _, _ = solve_element_pair(
         elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
-        elem_params[ej], origin_j, rot_j, elem_equal_radius[ej], midway, 1.0, False,
-        INSERT_TOLERANCE, 60, DEFAULT_MORPH_STEPS, DEFAULT_DISTANCE_MIN_BLOCKINESS, normal,
-        point, work, system, morph)
+        # int() and bool() make the constants runtime values: as literals in the signature
+        # they would compile the whole solver a second time (the sweep passes variables)
+        elem_params[ej], origin_j, rot_j, elem_equal_radius[ej], midway, 1.0, bool(False),
+        INSERT_TOLERANCE, int(INSERT_MAX_ITERATIONS), int(DEFAULT_MORPH_STEPS),
+        DEFAULT_DISTANCE_MIN_BLOCKINESS, normal, point, work, system, morph)
     if status != STATUS_CONVERGED and status != STATUS_RETRY_CONVERGED:
         return True  # undecided: refuse the candidate rather than risk an overlap
     return overlap > -gap
@@ -193,6 +197,9 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
         next_in_cell[row] = cell_head[flat]
         cell_head[flat] = row
 
+    elem = {name: kernel_array(getattr(table, name)) for name in (
+        "shape_elem_start", "elem_params", "elem_offset", "elem_quat", "elem_equal_radius",
+        "elem_box_lo", "elem_box_hi")}
     n_placed = n_fixed
     for index, (shape, count, lo, hi, seed) in enumerate(insertions):
         rng = np.random.default_rng(seed)
@@ -206,9 +213,9 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
             shapes = np.full(BATCH, shape, dtype=np.int64)
             n_placed, used = place_candidates(
                 position, quat, shapes, wanted_end - n_placed, placed_position, placed_quat,
-                placed_shape, n_placed, bound, table.shape_elem_start, table.elem_params,
-                table.elem_offset, table.elem_quat, table.elem_equal_radius,
-                table.elem_box_lo, table.elem_box_hi, grid_lo, cell_edge, grid_dims,
+                placed_shape, n_placed, bound, elem["shape_elem_start"], elem["elem_params"],
+                elem["elem_offset"], elem["elem_quat"], elem["elem_equal_radius"],
+                elem["elem_box_lo"], elem["elem_box_hi"], grid_lo, cell_edge, grid_dims,
                 cell_head, next_in_cell)
             attempts += used
     return (placed_position[n_fixed:], placed_quat[n_fixed:], placed_shape[n_fixed:])

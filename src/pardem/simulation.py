@@ -36,7 +36,7 @@ from pardem.parallel.domain import Domain, domain_extent
 from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix, quats_to_matrices
-from pardem.shapes.table import ShapeTable
+from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
     from pardem.io.checkpoint import Checkpoint
@@ -79,12 +79,15 @@ class PrincipalElementTable:
             offset[e] = rotation.T @ table.elem_offset[e]
             quat_multiply(conj, np.ascontiguousarray(table.elem_quat[e]), quat[e])
             rot[e] = quaternion_to_matrix(quat[e])
-        return cls(np.ascontiguousarray(table.elem_params), offset, quat, rot,
-                   np.ascontiguousarray(table.elem_equal_radius),
-                   np.ascontiguousarray(table.elem_box_lo),
-                   np.ascontiguousarray(table.elem_box_hi),
-                   np.ascontiguousarray(table.shape_elem_start),
-                   np.ascontiguousarray(table.shape_bound_radius),
+        # Writeable copies: Numba types a read-only array apart, and the narrow phase also
+        # takes its own (writeable) morph shapes, so read-only parameters compiled every
+        # solver kernel twice (a third of the cold start).
+        return cls(kernel_array(table.elem_params), offset, quat, rot,
+                   kernel_array(table.elem_equal_radius),
+                   kernel_array(table.elem_box_lo),
+                   kernel_array(table.elem_box_hi),
+                   kernel_array(table.shape_elem_start),
+                   kernel_array(table.shape_bound_radius),
                    np.linalg.norm(table.elem_offset, axis=1) + table.elem_bound_radius,
                    np.array([_is_centred_sphere(p, o) for p, o in
                              zip(table.elem_params, table.elem_offset)], dtype=np.int64))

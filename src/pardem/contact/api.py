@@ -18,7 +18,7 @@ from pardem.contact.narrow import (
 )
 from pardem.shapes import massprops
 from pardem.shapes.quaternion import normalise_quaternion, quaternion_to_matrix
-from pardem.shapes.table import ShapeTable
+from pardem.shapes.table import ShapeTable, kernel_array
 
 
 @dataclass(frozen=True)
@@ -159,8 +159,8 @@ def contacts(
     narrow_phase_sweep(
         np.zeros(P, dtype=np.int64), np.ones(P, dtype=np.int64), elem_i, elem_j,
         position, quaternion,
-        np.ascontiguousarray(table.elem_params), np.ascontiguousarray(table.elem_offset),
-        np.ascontiguousarray(table.elem_quat), np.ascontiguousarray(table.elem_equal_radius),
+        kernel_array(table.elem_params), kernel_array(table.elem_offset),
+        kernel_array(table.elem_quat), kernel_array(table.elem_equal_radius),
         np.zeros((P, 3)), np.zeros(P), np.zeros(P, dtype=np.int64),
         overlap, normal, point, status, iterations,
         float(tolerance), int(max_iterations), int(morph_steps), float(DEFAULT_DISTANCE_MIN_BLOCKINESS),

@@ -685,7 +685,9 @@ def cold_start_newton(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance
         morph_params(p_i, r_i, t, m_i)
         morph_params(p_j, r_j, t, m_j)
         exponent = pair_exponent(m_i, m_j, distance_min_blockiness)
-        ok, its, lam_k, G_i, G_j = midway_solve(plain, m_i, m_j, o_ij, R_ij, exponent, scale, X, lam, MORPH_TOLERANCE, MORPH_MAX_ITERATIONS, work, system)
+        # int(): a runtime value; a literal constant in the signature would compile the
+        # Newton kernels once more
+        ok, its, lam_k, G_i, G_j = midway_solve(plain, m_i, m_j, o_ij, R_ij, exponent, scale, X, lam, MORPH_TOLERANCE, int(MORPH_MAX_ITERATIONS), work, system)
         total += its
         if lam_k == lam_k and X[0] == X[0] and X[1] == X[1] and X[2] == X[2]:
             lam = abs(lam_k)

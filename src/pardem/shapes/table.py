@@ -10,6 +10,16 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def kernel_array(array: np.ndarray) -> np.ndarray:
+    """A writeable C-contiguous copy of a table array, for the Numba kernels.
+
+    Numba compiles a kernel separately for read-only and writeable arrays; the contact
+    kernels also receive scratch shapes of their own (always writeable), so passing the
+    table's read-only arrays compiles each solver kernel twice (benchmarks/README.md,
+    "Start-up")."""
+    return np.array(array, order="C", copy=True)
+
+
 @dataclass(frozen=True, eq=False)
 class ShapeTable:
     """Per-element and per-shape arrays built once per scene. Construct with

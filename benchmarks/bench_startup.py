@@ -1,0 +1,58 @@
+"""Start-up: the time to a scene's first step with an empty Numba cache and with a warm one.
+
+    .venv/bin/python benchmarks/bench_startup.py [SCENE.toml ...] [--repeats 3] [--tree DIR ...]
+
+For each scene and source tree (default: this checkout; --tree adds other checkouts of
+pardem, e.g. a `git worktree` of an older commit, timed in the same run) it runs
+`python -m pardem check --compile SCENE` (build the scene on one rank and take one step,
+so every kernel the run needs is compiled) in a fresh process, first with an empty
+NUMBA_CACHE_DIR (cold: compile included), then again on the filled cache (warm), and
+prints the median wall time of each over the repeats. The default scenes are pardem's
+embedded default (superquadrics) and the sphere pour of runs/bench.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_SCENES = (ROOT / "src/pardem/data/default.toml", ROOT / "runs/bench/pour_sphere.toml")
+
+
+def timed_check(tree: Path, scene: Path, cache: str) -> float:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(tree / "src"))
+    started = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "pardem", "check", "--compile", str(scene)],
+                   env=env, check=True, stdout=subprocess.DEVNULL, cwd=tree)
+    return time.perf_counter() - started
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenes", nargs="*", type=Path, default=list(DEFAULT_SCENES))
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--tree", action="append", type=Path, default=[],
+                        help="another pardem checkout to time in the same run")
+    args = parser.parse_args()
+    trees = [ROOT] + [t.resolve() for t in args.tree]
+    print("| scene | tree | cold (compile included), median | warm, median |")
+    print("| --- | --- | --- | --- |")
+    for scene in args.scenes:
+        for tree in trees:
+            cold, warm = [], []
+            for _ in range(args.repeats):
+                with tempfile.TemporaryDirectory() as cache:
+                    cold.append(timed_check(tree, scene.resolve(), cache))
+                    warm.append(timed_check(tree, scene.resolve(), cache))
+            print(f"| {scene.name} | {tree} | {statistics.median(cold):.1f} s | "
+                  f"{statistics.median(warm):.2f} s |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
