@@ -6,7 +6,8 @@ import pytest
 from numba import njit
 from scipy.optimize import linprog
 
-from pardem.contact.obb import N_AXES, NO_AXIS, SUPPORT_AXIS, obb_separating_axis, obb_sweep
+from pardem.contact.obb import (N_AXES, N_SUPPORT_AXES, NO_AXIS, SUPPORT_AXIS, obb_separating_axis,
+                                obb_sweep)
 from pardem.shapes import Element, MultiSuperquadric, PolySuperquadric, Superquadric, ShapeTable
 from pardem.shapes.kernels import shape_function
 from pardem.shapes.quaternion import quat_to_matrix, quaternion_to_matrix
@@ -104,8 +105,8 @@ def element_pose(table, position, rot_body, e):
     return rot_body @ rot_e, position + rot_body @ table.elem_offset[e]
 
 
-@pytest.mark.parametrize("refine", [False, True])
-def test_obb_separated_implies_shapes_separated(refine):
+@pytest.mark.parametrize("support_axes", [0, 1, N_SUPPORT_AXES])
+def test_obb_separated_implies_shapes_separated(support_axes):
     rng = np.random.default_rng(7)
     shapes = [
         Superquadric(0.5, 0.5, 0.75, 4.0, 4.0),
@@ -132,7 +133,7 @@ def test_obb_separated_implies_shapes_separated(refine):
     axis_cache = np.full(len(pairs), NO_AXIS, dtype=np.int64)
     separated = np.zeros(len(pairs), dtype=np.bool_)
     candidates = obb_sweep(pairs, position, quaternion, table.elem_params, table.elem_offset,
-                           table.elem_quat, table.elem_box_lo, table.elem_box_hi, refine,
+                           table.elem_quat, table.elem_box_lo, table.elem_box_hi, support_axes,
                            axis_cache, separated)
     assert candidates == np.count_nonzero(~separated)
     assert np.array_equal(separated, axis_cache != NO_AXIS)
@@ -159,16 +160,16 @@ def test_obb_separated_implies_shapes_separated(refine):
                                    0.5 * (table.elem_box_hi[a] - table.elem_box_lo[a]),
                                    rot_b, centre_b + rot_b @ mid_b,
                                    0.5 * (table.elem_box_hi[b] - table.elem_box_lo[b]), NO_AXIS)
-        if refine:  # box-separated pairs stay separated; the rest may be caught by support
+        if support_axes:  # box-separated pairs stay separated; the rest may be caught by support
             assert separated[p] >= (axis != NO_AXIS)
         else:
             assert (axis != NO_AXIS) == separated[p]
     # The scene has both outcomes, so the implication is not tested vacuously.
     assert overlapping_found > 10 and np.count_nonzero(separated) > 10
-    if refine:
+    if support_axes:
         assert np.any(axis_cache >= SUPPORT_AXIS)  # the support stage did separate some
         # A second sweep from the filled cache gives the same verdicts.
         again = np.zeros_like(separated)
         obb_sweep(pairs, position, quaternion, table.elem_params, table.elem_offset, table.elem_quat,
-                  table.elem_box_lo, table.elem_box_hi, refine, axis_cache, again)
+                  table.elem_box_lo, table.elem_box_hi, support_axes, axis_cache, again)
         assert np.array_equal(again, separated)

@@ -14,11 +14,12 @@ strict gap, so boxes that touch or intersect are never separated.
 
 Boxes of blocky-but-rounded elements stick out at the corners (n = 4: the box corner
 is 30% further out than the surface), so in a packed bed many non-touching pairs have
-overlapping boxes. `obb_sweep(..., refine=True)` then tries the same 15 axes plus the
-line between the element origins with the elements' exact support functions
-(kernels.support_point; exact for the convex shapes n1, n2 >= 2): separated when
-L . (o_j - o_i) > h_i(L) + h_j(-L). Those axes are cached as SUPPORT_AXIS + k
-(k = 15: the centre line). Still conservative: a touching pair is never separated.
+overlapping boxes. `obb_sweep(..., support_axes=k)` then tries the line between the
+element origins and then the same 15 axes (the first k of these 16) with the elements'
+exact support functions (kernels.support_point; exact for the convex shapes n1, n2 >= 2):
+separated when L . (o_j - o_i) > h_i(L) + h_j(-L). Those axes are cached as
+SUPPORT_AXIS + k (k = 15: the centre line). Still conservative: a touching pair is never
+separated. The contact sweep (forces.sweep) uses the boxes and the centre line.
 """
 from __future__ import annotations
 
@@ -144,14 +145,15 @@ def _support_gap(axis_index, params_i, rot_i, params_j, rot_j, origin_gap, axis,
 
 @kernel
 def _support_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis,
-                             axis, local, point):
-    """SUPPORT_AXIS + k of a separating axis of the true shapes, or NO_AXIS."""
+                             n_axes, axis, local, point):
+    """SUPPORT_AXIS + k of a separating axis of the true shapes among the first n_axes
+    (centre line first), or NO_AXIS."""
     cached = cached_axis - SUPPORT_AXIS
     if 0 <= cached < N_SUPPORT_AXES:
         if _support_gap(cached, params_i, rot_i, params_j, rot_j, origin_gap, axis, local, point) > 0.0:
             return cached_axis
     # The centre line first: for near-contact pairs it is the most likely separator.
-    for k in range(N_SUPPORT_AXES):
+    for k in range(n_axes):
         candidate = N_AXES if k == 0 else k - 1
         if candidate != cached:
             if _support_gap(candidate, params_i, rot_i, params_j, rot_j, origin_gap, axis, local,
@@ -175,12 +177,13 @@ def pose_element_box(body_rot, position, elem_rot, offset, box_lo, box_hi, rot_o
 
 @njit(cache=True)
 def obb_sweep(element_pairs, position, quaternion, elem_params, elem_offset, elem_quat,
-              elem_box_lo, elem_box_hi, refine, axis_cache, separated):
+              elem_box_lo, elem_box_hi, support_axes, axis_cache, separated):
     """Separating-axis test of every element pair; writes separated[p] and the cache.
 
     element_pairs (P, 4) [row_i, elem_i, row_j, elem_j]; axis_cache (P,) int64 is read
     as the first axis to try and overwritten with the separating axis or NO_AXIS.
-    refine: also try the true-shape support test when the boxes overlap.
+    support_axes: how many of the true-shape support axes to try when the boxes overlap
+    (0: boxes only; 1: the centre line; N_SUPPORT_AXES: all).
     Returns the number of pairs not separated (candidates for the narrow phase).
     """
     n_rows = position.shape[0]
@@ -220,16 +223,17 @@ def obb_sweep(element_pairs, position, quaternion, elem_params, elem_offset, ele
         cached = axis_cache[p]
         found = NO_AXIS
         # A cached support axis is retried before the boxes: it separated last step.
-        if refine and cached >= SUPPORT_AXIS:
+        if support_axes > 0 and cached >= SUPPORT_AXIS:
             found = _support_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
-                                             origin_gap, cached, axis, local, point)
+                                             origin_gap, cached, support_axes, axis, local, point)
             if found == NO_AXIS:
                 found = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, NO_AXIS)
         else:
             found = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached)
-            if refine and found == NO_AXIS:
+            if support_axes > 0 and found == NO_AXIS:
                 found = _support_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
-                                                 origin_gap, NO_AXIS, axis, local, point)
+                                                 origin_gap, NO_AXIS, support_axes, axis, local,
+                                                 point)
         axis_cache[p] = found
         separated[p] = found != NO_AXIS
         if found == NO_AXIS:

@@ -178,7 +178,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                              elem_box_lo[ei], elem_box_hi[ei], rot_i, origin_i, centre_i, half_i)
             pose_element_box(body_rot[bj], position[bj], elem_rot[ej], elem_offset[ej],
                              elem_box_lo[ej], elem_box_hi[ej], rot_j, origin_j, centre_j, half_j)
-            # the box test only screens pairs apart: one that touched last step goes
+            # the screens only catch pairs apart: one that touched last step goes
             # straight to the solve (which finds it apart if it has separated)
             if history_ints[k, TOUCHING] == 0:
                 for d in range(3):
@@ -186,17 +186,21 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 axis = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap,
                                            history_ints[k, AXIS])
                 history_ints[k, AXIS] = axis
-                if axis != NO_AXIS:
-                    history_ints[k, TOUCHING] = 0
+                # the true shapes' support functions along the centre line: a proven gap
+                # (the separation budget) and the second screen, for boxes that overlap
+                # only at their empty corners
+                for d in range(3):
+                    centre_gap[d] = origin_j[d] - origin_i[d]
+                length = np.sqrt(centre_gap[0] ** 2 + centre_gap[1] ** 2 + centre_gap[2] ** 2)
+                gap = 0.0
+                if length > 0.0:
+                    gap = separation_lower_bound(
+                        elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
+                        centre_gap[0] / length, centre_gap[1] / length, centre_gap[2] / length,
+                        own)
+                if axis != NO_AXIS or gap > 0.0:
                     _clear_tangential(history_floats, k)
-                    for d in range(3):
-                        centre_gap[d] = origin_j[d] - origin_i[d]
-                    length = np.sqrt(centre_gap[0] ** 2 + centre_gap[1] ** 2 + centre_gap[2] ** 2)
-                    if length > 0.0:
-                        history_floats[k, GAP] = max(0.0, separation_lower_bound(
-                            elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
-                            centre_gap[0] / length, centre_gap[1] / length,
-                            centre_gap[2] / length, own))
+                    history_floats[k, GAP] = max(0.0, gap)
                     continue
             warm = history_ints[k, WARM_VALID] != 0
             if warm:
