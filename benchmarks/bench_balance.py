@@ -2,9 +2,10 @@
 
     scripts/mpirun -n 2 .venv/bin/python benchmarks/bench_balance.py SCENE.toml [--steps 30000] [--window 1000] [--axis z] [--every 1000]
 
-Runs the scene's pour twice from its insertion, slabs cut along --axis: once with equal
-slabs never moved, once balanced every --every steps (Simulation.balance, as
-`pardem run` does every balance_every). Per window of --window steps it records the
+Runs the scene's pour three times from its insertion, slabs cut along --axis: with equal
+slabs never moved, and balanced every --every steps (Simulation.balance, as `pardem run`
+does every balance_every) on the candidate-pair counts alone and on the measured force
+time (the default). Per window of --window steps it records the
 force-kernel time of each rank and prints, per run, the imbalance max/mean of that time
 (median and worst over the windows after the first) and the wall time.
 """
@@ -21,7 +22,8 @@ from pardem.simulation import Simulation
 AXES = ("x", "y", "z")
 
 
-def pour(scene, comm, steps: int, window: int, every: int) -> tuple[list[float], float]:
+def pour(scene, comm, steps: int, window: int, every: int,
+         by_time: bool) -> tuple[list[float], float]:
     sim = Simulation(scene, comm=comm)
     imbalances = []
     comm.Barrier()
@@ -32,7 +34,7 @@ def pour(scene, comm, steps: int, window: int, every: int) -> tuple[list[float],
         costs = np.array(comm.allgather(sim.timings["forces"] - before))
         imbalances.append(float(costs.max() / costs.mean()))
         if every and sim.step_index % every == 0:
-            sim.balance()
+            sim.balance(by_time=by_time)
     comm.Barrier()
     return imbalances, time.perf_counter() - started
 
@@ -49,8 +51,11 @@ def main() -> None:
     scene = load_scene(args.scene)
     simulation = dataclasses.replace(scene.simulation, decomposition_axis=args.axis)
     scene = dataclasses.replace(scene, simulation=simulation)
-    for label, every in (("equal slabs", 0), (f"balanced every {args.every} steps", args.every)):
-        imbalances, wall = pour(scene, comm, args.steps, args.window, every)
+    for label, every, by_time in (
+            ("equal slabs", 0, False),
+            (f"balanced every {args.every} steps on candidate-pair counts", args.every, False),
+            (f"balanced every {args.every} steps on measured force time", args.every, True)):
+        imbalances, wall = pour(scene, comm, args.steps, args.window, every, by_time)
         if comm.rank == 0:
             later = np.array(imbalances[1:]) if len(imbalances) > 1 else np.array(imbalances)
             print(f"{comm.size} ranks, slabs along {args.axis}, {label}: {args.steps} steps in "

@@ -197,6 +197,7 @@ class Simulation:
         self._reference_energy: float | None = None
         self._worst_overlap = 0.0
         self._worst_overlap_what = ""
+        self._forces_at_balance = 0.0  # timings["forces"] at the last balance
         self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0,
                         "communication": 0.0}
         self._axis = "xyz".index(scene.simulation.decomposition_axis)
@@ -521,14 +522,25 @@ class Simulation:
             f"{worst:.2f} x the smaller equal-volume radius (limit {MAX_OVERLAP_FRACTION}); "
             f"reduce dt (now {self.dt:.3g} s)")
 
-    def balance(self) -> float:
-        """Move the slab boundaries so each rank's cost is equal (cost per body: 1 + its
-        candidate element pairs, a proxy for its share of the force kernel), then
-        migrate. Returns the imbalance (max / mean of the proxy) before. Collective."""
+    def balance(self, by_time: bool = False) -> float:
+        """Move the slab boundaries so each rank's cost is equal, then migrate.
+
+        A body's cost is 1 + its candidate element pairs, a proxy for its share of the
+        force kernel. by_time: scale each rank's costs to the force-kernel time it
+        measured since the last balance (the rank totals measured, their spread along
+        the axis the proxy's); ignored when some rank measured none. The measured time
+        predicts the next window's time shares better than any count, but balancing on
+        it was no better on this noisy machine (benchmarks/README.md, "Cost proxy"), so
+        the counts, which are deterministic, are the default. Returns the imbalance
+        (max / mean of the cost) before. Collective."""
         b = self.bodies
         n = b.n_owned
         pair_rows = np.concatenate([self.pairs[:, 0], self.pairs[:, 2]])
         cost = 1.0 + np.bincount(pair_rows[pair_rows < n], minlength=n)[:n].astype(np.float64)
+        spent = self.timings["forces"] - self._forces_at_balance
+        self._forces_at_balance = self.timings["forces"]
+        if by_time and np.all(self.domain.costs_per_rank(spent) > 0.0) and n:
+            cost *= spent / cost.sum()
         before = self.domain.costs_per_rank(float(cost.sum()))
         self.domain.rebalance(b.position[:n, self.domain.axis], cost)
         self._rebuild()

@@ -106,3 +106,47 @@ def test_a_negative_cost_on_one_rank_raises_on_every_rank():
     with pytest.raises(ValueError, match="1 bodies have a negative or non-finite cost"):
         balance(comm, SlabDecomposition.equal(2, 0.0, 1.0, comm.size),
                 np.linspace(0.0, 1.0, 10), cost, 0.1)
+
+
+ROW_OF_BALLS = """
+[simulation]
+dt = 1e-5
+steps = 1
+decomposition_axis = "x"
+[shapes.ball]
+kind = "superquadric"
+semi_axes = [1.0, 1.0, 1.0]
+blockiness = [2.0, 2.0]
+equal_volume_diameter = 0.002
+[container]
+box = [[0.0, 0.0, 0.0], [0.12, 0.01, 0.01]]
+""" + "".join(f"""
+[[particles]]
+shape = "ball"
+position = [{0.003 + 0.006 * k}, 0.005, 0.005]
+""" for k in range(20))
+
+
+@pytest.mark.mpi(min_size=2)
+def test_balance_by_time_gives_the_slower_rank_fewer_bodies():
+    """20 balls in a row, 10 per rank: rank 0 measured 2.5 s of force time, rank 1 1.5 s,
+    so rank 0's bodies cost 0.25 each against 0.15 and half the total (2.0) is reached
+    after 8 of them; on the counts alone (no contacts, equal costs) the split stays even."""
+    from mpi4py import MPI
+
+    from pardem.scene import parse_scene
+    from pardem.simulation import Simulation
+
+    world = MPI.COMM_WORLD
+    comm = world.Split(0 if world.rank < 2 else MPI.UNDEFINED, world.rank)
+    if comm != MPI.COMM_NULL:
+        for by_time, rank0_expected in ((False, 10), (True, 8)):
+            sim = Simulation(parse_scene(ROW_OF_BALLS), comm=comm)
+            assert comm.allgather(sim.bodies.n_owned) == [10, 10]
+            sim.timings["forces"] = 2.5 if comm.rank == 0 else 1.5
+            sim.balance(by_time=by_time)
+            owned = comm.allgather(sim.bodies.n_owned)
+            assert sum(owned) == 20
+            assert owned[0] == rank0_expected, (by_time, owned)
+        comm.Free()
+    world.Barrier()
