@@ -6,22 +6,31 @@ it uses"): step time with the scene's own terms, then with one switch flipped.
 Starts every variant from the checkpoint bench_settled.py writes (settling it first if
 needed). The switches are the Simulation's kernel flags: the rolling law evaluated (with
 the scene's coefficient: 0 for the seed's material, so the physics is unchanged and the
-row is its pure cost) and the separation budget off (an exact skip, so again the same
-physics). Skipping the tangential law is not a row: without friction the settled bed
+row is its pure cost), the separation budget off (an exact skip, so again the same
+physics) and every blockiness moved 1e-9 off its integer (the same shapes to 1e-9, but
+every power through pow instead of repeated squaring). Then the element-wall sweep
+alone, with the bed's wall candidates and with none (a scene without walls). Skipping the tangential law is not a row: without friction the settled bed
 starts to flow, so the step's work changes with the physics. Median of --repeat windows
 of --steps steps.
 """
 import argparse
 import time
 
+import numpy as np
+
 from pardem.scene import load_scene
+from pardem.forces.normal import CLIP_NORMAL_FORCE
+from pardem.forces.sweep import wall_sweep
 from pardem.simulation import Simulation
 from settled import settled_checkpoint
+
+BLOCKINESS_NUDGE = "blockiness + "  # not a Simulation flag: added to every element's n1, n2
 
 VARIANTS = (
     ("the scene's terms", {}),
     ("+ rolling law evaluated", {"with_rolling": True}),
     ("- separation budget", {"separation_budget": False}),
+    ("non-integer n (n + 1e-9)", {BLOCKINESS_NUDGE: 1e-9}),
 )
 
 
@@ -39,7 +48,10 @@ def main() -> None:
     for label, flags in VARIANTS:
         sim = Simulation.from_checkpoint(scene, state)
         for name, value in flags.items():
-            setattr(sim, name, value)
+            if name == BLOCKINESS_NUDGE:  # the same shapes to 1e-9, off the integer path
+                sim.elements.elem_params[:, 6:8] += value
+            else:
+                setattr(sim, name, value)
         sim.step(20)
         runs = []
         for _ in range(args.repeat):
@@ -51,6 +63,36 @@ def main() -> None:
         per_step, forces = runs[len(runs) // 2]
         reference = reference or per_step
         print(f"{label:<26} {per_step * 1e3:8.3f} {forces * 1e3:10.3f} {per_step / reference:6.3f}", flush=True)
+    wall_sweep_cost(scene, state, reference, args.repeat)
+
+
+def wall_sweep_cost(scene, state, step_time: float, repeat: int) -> None:
+    """The element-wall sweep alone, called as _compute_forces calls it: what a scene
+    with walls pays per step over one without (whose sweep gets no candidates)."""
+    sim = Simulation.from_checkpoint(scene, state)
+    sim.step(1)
+    b, e = sim.bodies, sim.elements
+    stats = np.zeros_like(sim._wall_stats)
+
+    def sweep(candidates):
+        wall_sweep(candidates, b.position, sim._body_rot, b.predicted_velocity,
+                   b.predicted_angular_velocity, b.mass, b.material, e.elem_params,
+                   e.elem_offset, e.elem_rot, e.elem_equal_radius, e.elem_centred_sphere,
+                   sim.wall_point, sim.wall_normal, sim.wall_e_star, sim.wall_interaction,
+                   sim.wall_history.floats, sim.wall_history.ints, sim.dt, CLIP_NORMAL_FORCE,
+                   b.force, b.torque, stats, sim.with_tangential, sim.with_rolling)
+
+    for label, candidates in (("walls (this bed)", sim.wall_candidates),
+                              ("no walls (no candidates)", sim.wall_candidates[:0])):
+        times = []
+        for _ in range(repeat):
+            started = time.perf_counter()
+            for _ in range(200):
+                sweep(candidates)
+            times.append((time.perf_counter() - started) / 200)
+        cost = sorted(times)[len(times) // 2]
+        print(f"{'wall sweep, ' + label:<40} {cost * 1e6:8.1f} us per step = "
+              f"{cost / step_time:.1%} of the step ({len(candidates)} candidates)", flush=True)
 
 
 if __name__ == "__main__":
