@@ -17,9 +17,12 @@ from resting import drop
     ((3e-3, 2.5e-3, 1.5e-3), (2.0, 2.0)),   # ellipsoid, shortest axis vertical
     ((2e-3, 2e-3, 2e-3), (4.0, 4.0)),       # cube-like
     pytest.param((2.5e-3, 2e-3, 1.5e-3), (6.0, 6.0), marks=pytest.mark.xfail(
-        strict=True, reason="n = 6 flat face on one support point: residual rocking grows "
-        "(K/(m g c) 1e-10 at 0.06 s -> 1.5e-9 at 0.1 s) and the box drifts 0.5 % of c; the "
-        "restoring torque ~ tilt^(1/(n-1)) is infinitely stiff at zero tilt")),
+        strict=True, reason="n = 6 flat face on one support point: while it lands the "
+        "deepest point chatters across the face (the restoring torque ~ tilt^(1/(n-1)) is "
+        "infinitely stiff at zero tilt), which drifts the box 0.5 % of c and leaves it "
+        "spinning about the vertical at 1.2e-3 rad/s (K/(m g c) = 1.22e-10, the same at "
+        "0.06, 0.12 and 0.24 s): a contact point on the spin axis has no torsional "
+        "friction (mu_r = 0 here)")),
 ])
 def test_flat_drop_comes_to_rest(semi_axes, blockiness):
     r = drop(semi_axes, blockiness, drop_gap=3e-4, t_end=0.06)
