@@ -1,5 +1,7 @@
-"""Makes the shared scene builders in tests/validation importable from runs/validation."""
+"""Makes the shared scene builders in tests/validation and tests/parallel importable from
+runs/validation."""
 import pathlib
 import sys
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tests" / "validation"))
+TESTS = pathlib.Path(__file__).resolve().parents[2] / "tests"
+sys.path[:0] = [str(TESTS / "validation"), str(TESTS / "parallel")]

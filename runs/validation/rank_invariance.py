@@ -19,55 +19,14 @@ import time
 
 import numpy as np
 
+import _path  # noqa: F401  (tests/parallel's mixed_bed too)
+from mixed_bed import mixed_bed
+
 D_EQ = 0.005
 BOUND = 1e-9  # largest position difference allowed, in particle diameters (issue 5)
 FIELDS = ("position", "velocity", "quaternion", "angular_momentum")
 
-BED = """
-[simulation]
-dt = 1e-5
-steps = {steps}
-gravity = [0.0, 0.0, -9.81]
-decomposition_axis = "x"
-[shapes.grain]
-kind = "superquadric"
-semi_axes = [1.0, 1.0, 1.5]
-blockiness = [4.0, 4.0]
-equal_volume_diameter = 0.005
-[shapes.pebble]
-kind = "poly-superquadric"
-semi_axes_plus = [1.5, 1.0, 1.0]
-semi_axes_minus = [0.8, 1.0, 0.7]
-blockiness = [3.0, 3.0]
-equal_volume_diameter = 0.005
-[shapes.peanut]
-kind = "multi-superquadric"
-elements = [
-  {{ semi_axes = [1.0, 1.0, 1.0], blockiness = [2.0, 2.0], offset = [-0.7, 0.0, 0.0] }},
-  {{ semi_axes = [1.0, 1.0, 1.0], blockiness = [2.0, 2.0], offset = [0.7, 0.0, 0.0] }},
-]
-equal_volume_diameter = 0.005
-[[insert]]
-shape = "grain"
-count = 100
-region = [[0.0, 0.0, 0.0], [0.04, 0.02, 0.1]]
-seed = 1
-velocity = [0.0, 0.0, -1.0]
-[[insert]]
-shape = "pebble"
-count = 100
-region = [[0.0, 0.0, 0.0], [0.04, 0.02, 0.1]]
-seed = 2
-velocity = [0.0, 0.0, -1.0]
-[[insert]]
-shape = "peanut"
-count = 100
-region = [[0.0, 0.0, 0.0], [0.04, 0.02, 0.1]]
-seed = 3
-velocity = [0.0, 0.0, -1.0]
-[container]
-box = [[0.0, 0.0, 0.0], [0.04, 0.02, 0.12]]
-"""
+
 
 
 def run(steps: int, out: str) -> None:
@@ -77,7 +36,7 @@ def run(steps: int, out: str) -> None:
     from pardem.simulation import Simulation
 
     comm = MPI.COMM_WORLD
-    sim = Simulation(parse_scene(BED.format(steps=steps)), comm=comm)
+    sim = Simulation(parse_scene(mixed_bed(100, (0.04, 0.02, 0.12), 0.1, steps)), comm=comm)
     ghosts = comm.allreduce(len(sim.bodies) - sim.bodies.n_owned)
     started = time.perf_counter()
     sim.step(steps)

@@ -7,51 +7,9 @@ import pytest
 from pardem.scene import parse_scene
 from pardem.simulation import Simulation
 
-MIXED_BED = """
-[simulation]
-dt = 1e-5
-steps = 1
-gravity = [0.0, 0.0, -9.81]
-decomposition_axis = "x"
-[shapes.grain]
-kind = "superquadric"
-semi_axes = [1.0, 1.0, 1.5]
-blockiness = [4.0, 4.0]
-equal_volume_diameter = 0.005
-[shapes.pebble]
-kind = "poly-superquadric"
-semi_axes_plus = [1.5, 1.0, 1.0]
-semi_axes_minus = [0.8, 1.0, 0.7]
-blockiness = [3.0, 3.0]
-equal_volume_diameter = 0.005
-[shapes.peanut]
-kind = "multi-superquadric"
-elements = [
-  { semi_axes = [1.0, 1.0, 1.0], blockiness = [2.0, 2.0], offset = [-0.7, 0.0, 0.0] },
-  { semi_axes = [1.0, 1.0, 1.0], blockiness = [2.0, 2.0], offset = [0.7, 0.0, 0.0] },
-]
-equal_volume_diameter = 0.005
-[[insert]]
-shape = "grain"
-count = 14
-region = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.05]]
-seed = 1
-velocity = [0.0, 0.0, -1.0]
-[[insert]]
-shape = "pebble"
-count = 14
-region = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.05]]
-seed = 2
-velocity = [0.0, 0.0, -1.0]
-[[insert]]
-shape = "peanut"
-count = 14
-region = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.05]]
-seed = 3
-velocity = [0.0, 0.0, -1.0]
-[container]
-box = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.06]]
-"""
+from mixed_bed import mixed_bed
+
+MIXED_BED = mixed_bed(14, (0.03, 0.015, 0.06), 0.05)
 
 
 def _by_id(sim):
@@ -92,7 +50,6 @@ def test_too_many_ranks_for_the_domain_is_bad_input_naming_the_usable_count():
 
     from pardem.errors import InputError
 
-    narrow = MIXED_BED.replace("[0.03, 0.015, 0.06]", "[0.012, 0.015, 0.06]").replace(
-        "[0.03, 0.015, 0.05]", "[0.012, 0.015, 0.05]").replace("count = 14", "count = 2")
+    narrow = mixed_bed(2, (0.012, 0.015, 0.06), 0.05)
     with pytest.raises(InputError, match=r"simulation.decomposition_axis: .*at most 1 rank"):
         Simulation(parse_scene(narrow), comm=MPI.COMM_WORLD)
