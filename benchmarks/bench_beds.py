@@ -6,17 +6,17 @@ The 1500-grain pour of runs/bench/pour_superquadric.toml (60 mm box, Table 1 mat
 dt = 1e-5 s, the same insertion seed) with its grain replaced by each shape below, all
 of d_eq = 5 mm. Per bed it runs --steps steps and prints, for the last --window steps
 (the bed formed), particle-steps per second, contacts per second (touching element
-pairs and wall contacts, times steps, per second), the contact count and the phase
+pairs and wall contacts, counted every 100 steps, times steps, per second), the contact
+count and the phase
 shares, plus the whole run's wall time and the Newton iterations per solve.
 """
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import pathlib
 import time
 
-from pardem.scene import load_scene, parse_scene
+from pardem.scene import parse_scene
 from pardem.simulation import Simulation
 
 HERE = pathlib.Path(__file__).resolve().parent

@@ -31,6 +31,7 @@ import numpy as np
 from pardem.contact.history import WARM_VALID
 from pardem.errors import RunError
 from pardem.scene import load_scene
+from pardem.shapes.table import ShapeTable
 from pardem.simulation import Simulation
 from settled import settled_checkpoint
 
@@ -88,7 +89,8 @@ def main() -> None:
     args = parser.parse_args()
     scene = load_scene(args.scene)
     state = settled_checkpoint(scene, args.scene, args.settle)
-    d_eq = 2.0 * float(np.max(Simulation.from_checkpoint(scene, state).table.shape_equal_radius))
+    d_eq = 2.0 * float(np.max(ShapeTable.from_shapes(
+        [spec.shape for spec in scene.shapes.values()]).shape_equal_radius))
     ref_position, ref_energy, ref_contacts, _ = run(scene, state, TIGHT, args.time)
     fine_position = run(scene, state, dict(TIGHT, dt_factor=FINE_DT), args.time)[0]
     print(f"{args.time} s of the settled bed ({ref_contacts} contacts, dt {state.dt:g} s); "

@@ -8,19 +8,16 @@ needed). The switches are the Simulation's kernel flags: the rolling law evaluat
 the scene's coefficient: 0 for the seed's material, so the physics is unchanged and the
 row is its pure cost), the separation budget off (an exact skip, so again the same
 physics) and every blockiness moved 1e-9 off its integer (the same shapes to 1e-9, but
-every power through pow instead of repeated squaring). Then the element-wall sweep
-alone, with the bed's wall candidates and with none (a scene without walls). Skipping the tangential law is not a row: without friction the settled bed
+every power through pow instead of repeated squaring). Then the element-wall sweep's
+cost: a force evaluation with the bed's wall candidates against one with none (a scene
+without walls). Skipping the tangential law is not a row: without friction the settled bed
 starts to flow, so the step's work changes with the physics. Median of --repeat windows
 of --steps steps.
 """
 import argparse
 import time
 
-import numpy as np
-
 from pardem.scene import load_scene
-from pardem.forces.normal import CLIP_NORMAL_FORCE
-from pardem.forces.sweep import wall_sweep
 from pardem.simulation import Simulation
 from settled import settled_checkpoint
 
@@ -67,33 +64,28 @@ def main() -> None:
 
 
 def wall_sweep_cost(scene, state, step_time: float, repeat: int) -> None:
-    """The element-wall sweep alone, called as _compute_forces calls it: what a scene
-    with walls pays per step over one without (whose sweep gets no candidates)."""
+    """What a scene with walls pays per step: one force evaluation with the bed's wall
+    candidates against one with none (what a scene without walls runs), at a frozen
+    state, so the difference is the element-wall sweep alone."""
     sim = Simulation.from_checkpoint(scene, state)
     sim.step(1)
-    b, e = sim.bodies, sim.elements
-    stats = np.zeros_like(sim._wall_stats)
-
-    def sweep(candidates):
-        wall_sweep(candidates, b.position, sim._body_rot, b.predicted_velocity,
-                   b.predicted_angular_velocity, b.mass, b.material, e.elem_params,
-                   e.elem_offset, e.elem_rot, e.elem_equal_radius, e.elem_centred_sphere,
-                   sim.wall_point, sim.wall_normal, sim.wall_e_star, sim.wall_interaction,
-                   sim.wall_history.floats, sim.wall_history.ints, sim.dt, CLIP_NORMAL_FORCE,
-                   b.force, b.torque, stats, sim.with_tangential, sim.with_rolling)
-
-    for label, candidates in (("walls (this bed)", sim.wall_candidates),
-                              ("no walls (no candidates)", sim.wall_candidates[:0])):
+    with_walls = sim.wall_candidates
+    costs = {}
+    for label, candidates in (("walls", with_walls), ("none", with_walls[:0])):
+        sim.wall_candidates = candidates
         times = []
         for _ in range(repeat):
             started = time.perf_counter()
             for _ in range(200):
-                sweep(candidates)
+                sim._compute_forces()
             times.append((time.perf_counter() - started) / 200)
-        cost = sorted(times)[len(times) // 2]
-        print(f"{'wall sweep, ' + label:<40} {cost * 1e6:8.1f} us per step = "
-              f"{cost / step_time:.1%} of the step ({len(candidates)} candidates)", flush=True)
-
+        costs[label] = sorted(times)[len(times) // 2]
+    sim.wall_candidates = with_walls
+    cost = costs["walls"] - costs["none"]
+    print(f"{'wall sweep, ' + str(len(with_walls)) + ' candidates':<40} {cost * 1e6:8.1f} us "
+          f"per step = {cost / step_time:.1%} of the step (force evaluation "
+          f"{costs['walls'] * 1e3:.3f} ms with them, {costs['none'] * 1e3:.3f} ms without)",
+          flush=True)
 
 if __name__ == "__main__":
     main()

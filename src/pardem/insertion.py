@@ -22,7 +22,6 @@ from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORP
                                    solve_element_pair)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.shapes.quaternion import quat_to_matrix
-from pardem.shapes.table import kernel_array
 
 INSERT_GAP = 1e-3          # kept between inserted bodies, x the smaller equal-volume radius
 ATTEMPTS_PER_BODY = 2000   # candidates drawn per requested body before giving up
@@ -164,7 +163,8 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
     """Place every insertion after the fixed (explicit) bodies.
 
     fixed_*: the explicit particles (principal quaternions). insertions: per [[insert]]
-    (shape index, count, centre-region lo (3,), hi (3,), seed). Returns the inserted
+    (shape index, count, centre-region lo (3,), hi (3,), seed). table: the simulation's
+    PrincipalElementTable (writeable arrays, the types the contact sweep compiles for). Returns the inserted
     bodies' (position (M, 3), principal quaternion (M, 4), shape (M,)) in insertion order.
     Raises InsertionFailed.
     """
@@ -197,9 +197,6 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
         next_in_cell[row] = cell_head[flat]
         cell_head[flat] = row
 
-    elem = {name: kernel_array(getattr(table, name)) for name in (
-        "shape_elem_start", "elem_params", "elem_offset", "elem_quat", "elem_equal_radius",
-        "elem_box_lo", "elem_box_hi")}
     n_placed = n_fixed
     for index, (shape, count, lo, hi, seed) in enumerate(insertions):
         rng = np.random.default_rng(seed)
@@ -213,9 +210,9 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
             shapes = np.full(BATCH, shape, dtype=np.int64)
             n_placed, used = place_candidates(
                 position, quat, shapes, wanted_end - n_placed, placed_position, placed_quat,
-                placed_shape, n_placed, bound, elem["shape_elem_start"], elem["elem_params"],
-                elem["elem_offset"], elem["elem_quat"], elem["elem_equal_radius"],
-                elem["elem_box_lo"], elem["elem_box_hi"], grid_lo, cell_edge, grid_dims,
+                placed_shape, n_placed, bound, table.shape_elem_start, table.elem_params,
+                table.elem_offset, table.elem_quat, table.elem_equal_radius,
+                table.elem_box_lo, table.elem_box_hi, grid_lo, cell_edge, grid_dims,
                 cell_head, next_in_cell)
             attempts += used
     return (placed_position[n_fixed:], placed_quat[n_fixed:], placed_shape[n_fixed:])

@@ -80,8 +80,9 @@ class PrincipalElementTable:
             quat_multiply(conj, np.ascontiguousarray(table.elem_quat[e]), quat[e])
             rot[e] = quaternion_to_matrix(quat[e])
         # Writeable copies: Numba types a read-only array apart, and the narrow phase also
-        # takes its own (writeable) morph shapes, so read-only parameters compiled every
-        # solver kernel twice (a third of the cold start).
+        # takes its own (writeable) morph shapes, so read-only parameters would compile
+        # every solver kernel twice (benchmarks/README.md, "Start-up"). Insertion uses
+        # these arrays too.
         return cls(kernel_array(table.elem_params), offset, quat, rot,
                    kernel_array(table.elem_equal_radius),
                    kernel_array(table.elem_box_lo),
