@@ -246,6 +246,12 @@ BAD_SCENES = {
     "dt string": ('[simulation]\nt_end = 1.0\ndt = "fast"\n', 'simulation.dt: expected a number or "auto"'),
     "zero dt": ("[simulation]\nt_end = 1.0\ndt = 0\n", "simulation.dt: must be > 0, got 0"),
     "non-integer steps": ("[simulation]\nsteps = 10.5\n", "simulation.steps: expected an integer"),
+    "negative stop_at_rest": ("[simulation]\nt_end = 1.0\nstop_at_rest = -1e-6\n",
+                              "simulation.stop_at_rest: must be >= 0, got -1e-06"),
+    "stop_at_rest without gravity": (
+        "[simulation]\nt_end = 1.0\ngravity = [0, 0, 0]\nstop_at_rest = 1e-6\n",
+        "simulation.stop_at_rest: needs gravity"),
+    "negative rest_hold": ("[simulation]\nt_end = 1.0\nrest_hold = -0.1\n", "simulation.rest_hold: must be >= 0"),
     "bad axis": ('[simulation]\nt_end = 1.0\ndecomposition_axis = "w"\n', "simulation.decomposition_axis: must be one of"),
     "gravity length": ("[simulation]\nt_end = 1.0\ngravity = [0, -9.81]\n", "simulation.gravity: expected a list of 3 values, got 2"),
     "non-finite": ("[simulation]\nt_end = inf\n", "simulation.t_end: must be finite, got inf"),

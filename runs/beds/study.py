@@ -11,7 +11,9 @@ with that [[insert]] seed (and the overrides), runs it with
     pardem.analysis.bed.kinetic_energies) is below THRESHOLD x m g d_eq of the mean body
     (default 1e-6) in every frame of the last HOLD simulated seconds (default 0.06 s).
 
-A run not at rest is continued from its checkpoint (``--restart``) by EXTEND seconds, at
+Each run is given the criterion as its scene's ``stop_at_rest`` and ``rest_hold``, so it
+stops at the first frame that meets it (t_end is a cap). A run not at rest by then is
+continued from its checkpoint (``--restart``) by EXTEND seconds, at
 most MAX_EXTENSIONS times; one still moving after that is reported "not at rest" and left
 out of the statistics (no bed is judged while still moving).  The last frame of a run at
 rest is analysed with pardem.analysis.bed (bulk and global packing fraction,
@@ -242,6 +244,9 @@ def run_bed(scene_path: Path, seed: int, overrides: Overrides, criterion: RestCr
     bed = scene_path.stem
     document = bed_document(scene_path, seed, overrides)
     simulation = document["simulation"]
+    # The run stops itself once the criterion holds (pardem.analysis.rest, the same rule).
+    simulation["stop_at_rest"] = criterion.threshold
+    simulation["rest_hold"] = criterion.hold
     # Extensions restart from the checkpoint written at the run's end.
     simulation["checkpoint_every"] = simulation.get("checkpoint_every") or simulation.get("t_end", 1.0)
     if criterion.extend < criterion.hold:
@@ -302,6 +307,7 @@ class BedSummary:
     bed: str
     family: str
     parameters: str
+    rolling_friction: float = 0.0  # mu_r of the grain-grain and grain-wall pairs (Eq. 18)
     runs: list[RunResult] = field(default_factory=list)
     image: str | None = None
     image_note: str | None = None
@@ -336,6 +342,12 @@ def describe_shape(document: dict[str, Any]) -> tuple[str, str]:
         plus, minus, blockiness = shape["semi_axes_plus"], shape["semi_axes_minus"], shape["blockiness"]
         return kind, (f"r+ = {plus}, r- = {minus}, n1 = {blockiness[0]:g}, n2 = {blockiness[1]:g}")
     return kind, f"{len(shape['elements'])} elements (concave union)"
+
+
+def rolling_friction_of(document: dict[str, Any]) -> float:
+    """The largest mu_r a bed's [[interactions]] give (pardem's default is 0)."""
+    return max((float(entry.get("rolling_friction", 0.0)) for entry in document.get("interactions", [])),
+               default=0.0)
 
 
 def formatted(mean: float, error: float, digits: int = 3) -> str:
@@ -431,6 +443,8 @@ def write_report(summaries: list[BedSummary], docs: Path, label: str, overrides:
             "asymmetric-block denser than rounded-cube"))
     not_rest = [f"{run.bed} seed {run.seed} (E_k = {run.relative_kinetic:.2g} m g d_eq at t = "
                 f"{run.simulated_time:.2f} s)" for summary in summaries for run in summary.runs if not run.at_rest]
+    rolling = sorted({summary.rolling_friction for summary in summaries})
+    rolling_text = ", ".join(f"{value:g}" for value in rolling)
     images = [f"![{summary.bed}](packing/{summary.image})" for summary in summaries if summary.image]
     notes = sorted({summary.image_note for summary in summaries if summary.image_note})
     reduced = f"**{label}**: {overrides.describe()}." if overrides.describe() else f"**{label}**."
@@ -475,6 +489,16 @@ A claim "holds" here only when the difference exceeds twice the combined standar
 The family means mix very different grains (aspect ratio and blockiness move the packing
 fraction as much as the family does), so the like-for-like pair is the sharper test of
 claim 2. {"Beds this small have few grains in the bulk box, so the wall and free-surface layers weigh on the global fraction more than in the seed's 1500-grain beds." if overrides.describe() else ""}
+
+## Rolling friction
+
+The beds' rolling friction (seed Eq. 18, a torque mu_r R* |F_n| against the relative
+rotation): mu_r = {rolling_text}. Table 1 of the seed gives no value. With mu_r = 0 a grain
+balanced on one curved contact (on the floor, against a wall, or on one neighbour at the free
+surface) rocks like a rocking chair. Rolling without slip keeps the contact point at rest, so
+neither the normal nor the tangential damping takes energy from the rocking. A handful of
+such grains then keep a bed above the rest criterion for good. docs/full-size/pairs/packing.md
+has mu_r = 0 beds for comparison.
 
 ## Bed images
 
@@ -540,8 +564,9 @@ def main(argv: list[str] | None = None) -> int:
     summaries = []
     try:
         for scene_path in scenes:
-            family, parameters = describe_shape(tomllib.loads(scene_path.read_text()))
-            summary = BedSummary(scene_path.stem, family, parameters)
+            document = tomllib.loads(scene_path.read_text())
+            family, parameters = describe_shape(document)
+            summary = BedSummary(scene_path.stem, family, parameters, rolling_friction_of(document))
             for seed in seeds:
                 result = run_bed(scene_path, seed, overrides, criterion, args.ranks, work, args.margin,
                                  args.reuse)

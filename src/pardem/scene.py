@@ -51,6 +51,8 @@ DT_SAFETY_DEFAULT = 0.2  # dt = "auto": this x the Rayleigh step (dynamics/times
 OUTPUT_EVERY_DEFAULT = 0.01
 CHECKPOINT_EVERY_DEFAULT = 0.1
 BALANCE_EVERY_DEFAULT = 0.05
+STOP_AT_REST_DEFAULT = 0.0  # off: run to t_end / steps
+REST_HOLD_DEFAULT = 0.06  # simulated seconds the kinetic energy must stay below the threshold
 GRAVITY_DEFAULT: Vec3 = (0.0, 0.0, -9.81)
 INSERT_MAX_FILL = 0.25
 
@@ -85,6 +87,10 @@ class SimulationSettings:
     decomposition_axis: Literal["x", "y", "z"]
     balance_every: float  # simulated seconds between load balancing; 0: never
     dt_safety: float  # fraction of the Rayleigh step that dt = "auto" uses
+    # stop once the kinetic energy per body stays below stop_at_rest x m g d_eq (mean
+    # body) at every frame for rest_hold simulated seconds; 0: never stop early
+    stop_at_rest: float = STOP_AT_REST_DEFAULT
+    rest_hold: float = REST_HOLD_DEFAULT
 
 
 @dataclass(frozen=True)
@@ -496,7 +502,7 @@ class _SceneReader:
         p = "simulation"
         keys = (
             "dt", "t_end", "steps", "gravity", "output", "output_every", "checkpoint_every",
-            "decomposition_axis", "balance_every", "dt_safety",
+            "decomposition_axis", "balance_every", "dt_safety", "stop_at_rest", "rest_hold",
         )  # fmt: skip
         t = self.table(value, p, keys)
         dt: float | Literal["auto"] = "auto"
@@ -510,6 +516,9 @@ class _SceneReader:
         output = self.string(t.get("output", self.default_output), _join(p, "output"))
         if not output.strip():
             raise self.error(_join(p, "output"), "must name a file")
+        stop_at_rest = self.non_negative(t.get("stop_at_rest", STOP_AT_REST_DEFAULT), _join(p, "stop_at_rest"))
+        if stop_at_rest > 0.0 and not any(gravity):
+            raise self.error(_join(p, "stop_at_rest"), "needs gravity: the threshold is a multiple of m g d_eq")
         return SimulationSettings(
             dt=dt,
             t_end=t_end,
@@ -525,6 +534,8 @@ class _SceneReader:
             dt_safety=self.number(
                 t.get("dt_safety", DT_SAFETY_DEFAULT), _join(p, "dt_safety"), low=0.0, low_open=True, high=1.0
             ),
+            stop_at_rest=stop_at_rest,
+            rest_hold=self.non_negative(t.get("rest_hold", REST_HOLD_DEFAULT), _join(p, "rest_hold")),
         )
 
     def positive_or_auto(self, value: Any, path: str) -> float:

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pardem.analysis.packing import bed_height, global_packing_fraction
+from pardem.analysis.rest import RestMonitor
 from pardem.bodies import Bodies, make_bodies
 from pardem.contact.broad import (element_pair_keys, expand_element_pairs,
                                   find_body_pairs, needs_rebuild)
@@ -592,6 +593,7 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
     else:
         sim = Simulation(scene, comm=comm)
     steps = total_steps(scene, sim.dt)
+    first_step = sim.step_index
     output_every = max(1, int(round(scene.simulation.output_every / sim.dt)))
     balance_every = (int(round(scene.simulation.balance_every / sim.dt))
                      if scene.simulation.balance_every > 0 and comm.size > 1 else 0)
@@ -607,6 +609,11 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
                         and comm.rank == 0)
     cost_at_frame = sim.timings["forces"]
     imbalance = 1.0
+    rest = _rest_monitor(sim, scene)
+    if rest is not None:
+        rest_scale = _rest_energy_scale(sim) * n_bodies
+        say(f"pardem: stops early once at rest: kinetic energy per body below "
+            f"{rest.threshold:g} m g d_eq at every frame for {rest.hold:g} s")
 
     def write(writer: FrameWriter) -> None:
         b = sim.bodies
@@ -641,6 +648,11 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
                 cost_at_frame = sim.timings["forces"]
                 imbalance = float(costs.max() / costs.mean()) if costs.mean() > 0 else 1.0
                 write(writer)
+                if rest is not None and rest.update(sim.time, sim.kinetic_energy() / rest_scale):
+                    say(f"pardem: at rest at t = {sim.time:.6g} s (kinetic energy per body "
+                        f"{rest.latest:.3g} m g d_eq, below {rest.threshold:g} since "
+                        f"t = {rest.below_since:.6g} s); stopping before t_end")
+                    break
             if checkpoint_every and sim.step_index % checkpoint_every == 0 \
                     and sim.step_index < steps:  # the last one follows the loop
                 write_checkpoint(checkpoint_path, sim)
@@ -650,6 +662,7 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
     failures = int(sim.domain.sum(np.array([float(sim.stats.total_solver_failures)]))[0])
     progress.finish(sim.step_index, sim.time, contacts, failures)
     wall = time.perf_counter() - started
+    steps = sim.step_index - first_step  # the steps this run took (a restart, an early stop)
     kinetic = sim.kinetic_energy()
     if scene.container is not None:
         lo, hi = scene.container.lo, scene.container.hi
@@ -667,3 +680,23 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
         f"{steps * n_bodies / max(wall, 1e-9):,.0f} particle-steps/s); solver failures "
         f"{failures}; wrote {out}")
     return sim
+
+
+def _rest_monitor(sim: Simulation, scene: Scene) -> RestMonitor | None:
+    """The scene's stop-at-rest criterion (analysis.rest), or None when it has none."""
+    settings = scene.simulation
+    if settings.stop_at_rest <= 0.0:
+        return None
+    return RestMonitor(settings.stop_at_rest, settings.rest_hold)
+
+
+def _rest_energy_scale(sim: Simulation) -> float:
+    """m g d_eq of the mean body over all ranks [J] (collective): the rest criterion's
+    unit."""
+    b = sim.bodies
+    n = b.n_owned
+    totals = sim.domain.sum(np.array([
+        float(np.sum(b.mass[:n])),
+        float(np.sum(2.0 * sim.table.shape_equal_radius[b.shape[:n]])), float(n)]))
+    count = max(totals[2], 1.0)
+    return totals[0] / count * float(np.linalg.norm(sim.gravity)) * totals[1] / count
