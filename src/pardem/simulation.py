@@ -375,8 +375,8 @@ class Simulation:
                          self.pair_interaction, self.pair_history.floats,
                          self.pair_history.ints, self.tolerance, self.max_iterations,
                          self.morph_steps, self.distance_min_blockiness, self.dt,
-                   CLIP_NORMAL_FORCE, b.force, b.torque, pair_stats, self.with_tangential,
-                   self.with_rolling)
+                   CLIP_NORMAL_FORCE, b.force, b.torque, pair_stats, int(b.n_owned),
+                   self.with_tangential, self.with_rolling)
         wall_stats = self._wall_stats
         wall_stats[:] = new_stats()
         wall_sweep(self.wall_candidates, b.position, self._body_rot, v, w, b.mass, b.material,
@@ -444,7 +444,7 @@ class Simulation:
 
     def mechanical_energy(self) -> float:
         """Kinetic + gravitational potential + elastic contact energy of all ranks [J]
-        (collective; a pair across a slab boundary counts its elastic energy twice)."""
+        (collective; each contact counted once, by the owner of its lower-id body)."""
         kinetic, potential = self._local_energies()
         return float(np.sum(self.domain.sum(np.array([kinetic, potential,
                                                       self.stats.elastic_energy]))))

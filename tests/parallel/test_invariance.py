@@ -42,6 +42,19 @@ def test_two_ranks_reproduce_one_rank_bit_for_bit():
     for name, values in mine.items():
         np.testing.assert_array_equal(values, full[name][rows], err_msg=name)
     assert decomposed.contact_count() == reference.contact_count()
+    # counters and energies: a pair across the boundary, evaluated on both ranks, counts once
+    counted = np.array([decomposed.stats.contacts, decomposed.stats.solves,
+                        decomposed.stats.iterations, decomposed.stats.total_solver_failures],
+                       dtype=np.float64)
+    np.testing.assert_array_equal(world.allreduce(counted), [
+        reference.stats.contacts, reference.stats.solves, reference.stats.iterations,
+        reference.stats.total_solver_failures])
+    assert reference.stats.contacts > 10
+    # ... and some touching pairs do cross it
+    touching = decomposed.pair_history.ints[:, 2] == 1
+    across = touching & (decomposed.pairs[:, [0, 2]].max(axis=1) >= decomposed.bodies.n_owned)
+    assert world.allreduce(int(np.count_nonzero(across))) > 0
+    assert abs(decomposed.mechanical_energy() / reference.mechanical_energy() - 1) < 1e-12
 
 
 @pytest.mark.mpi(min_size=2)

@@ -110,16 +110,18 @@ def pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
                pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
                max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-               force, torque, stats, with_tangential, with_rolling):
+               force, torque, stats, n_owned, with_tangential, with_rolling):
     """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
     accumulated into force and torque; with_tangential / with_rolling switch Eqs. 16-17 and
-    18 (a scene without a term never evaluates it)."""
+    18 (a scene without a term never evaluates it). Rows below n_owned are this rank's
+    bodies: a pair is counted in the stats only where its first (lower-id) body is owned,
+    so a pair across a slab boundary, evaluated on both ranks, is counted once."""
     _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                 elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
                 pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
                 max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-                force, torque, stats, with_tangential, with_rolling,
+                force, torque, stats, n_owned, with_tangential, with_rolling,
                 np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
                 np.zeros((PAIR_SCRATCH_ROWS, 3)))
 
@@ -130,7 +132,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
                 pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
                 max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-                force, torque, stats, with_tangential, with_rolling,
+                force, torque, stats, n_owned, with_tangential, with_rolling,
                 work, system, morph, scratch):
     """pair_sweep's loop, without reference counting (pardem.jit); work, system, morph:
     the narrow-phase workspaces, scratch (PAIR_SCRATCH_ROWS, 3): one pair's poses and
@@ -154,12 +156,13 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     own = scratch[20]
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
+        once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
         if use_gap and history_floats[k, GAP] > 0.0:
             # still provably apart: no geometry this step (an exact skip, not a guess)
             history_floats[k, GAP] -= GAP_SAFETY * dt * _closing_speed_bound(
                 velocity, angular_velocity, bi, bj, elem_reach[ei], elem_reach[ej])
             if history_floats[k, GAP] > 0.0:
-                stats[STAT_SKIPPED] += 1.0
+                stats[STAT_SKIPPED] += once
                 continue
             history_floats[k, GAP] = 0.0
         if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
@@ -213,10 +216,10 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
                 midway, history_floats[k, LAMBDA], warm, tolerance, max_iterations, morph_steps,
                 distance_min_blockiness, normal, point, work, system, morph)
-            stats[STAT_SOLVES] += 1.0
-            stats[STAT_ITERATIONS] += iterations
+            stats[STAT_SOLVES] += once
+            stats[STAT_ITERATIONS] += once * iterations
             if status != STATUS_CONVERGED and status != STATUS_RETRY_CONVERGED:
-                stats[STAT_FAILURES] += 1.0
+                stats[STAT_FAILURES] += once
                 if stats[STAT_FAILED_I] < 0.0:
                     stats[STAT_FAILED_I] = bi
                     stats[STAT_FAILED_J] = bj
@@ -252,13 +255,13 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
             force[bj, d] -= force_i[d]
             torque[bi, d] += torque_i[d]
             torque[bj, d] += torque_j[d]
-        stats[STAT_CONTACTS] += 1.0
+        stats[STAT_CONTACTS] += once
         ratio = overlap / min(r_i, r_j)
         if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
             stats[STAT_MAX_OVERLAP_RATIO] = ratio
             stats[STAT_WORST_I] = bi
             stats[STAT_WORST_J] = bj
-        stats[STAT_ELASTIC_ENERGY] += 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
+        stats[STAT_ELASTIC_ENERGY] += once * 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
 
 
 WALL_SCRATCH_ROWS = 12
