@@ -14,9 +14,11 @@ LAW = {"friction": 0.3, "damping_normal": 0.3, "damping_tangential": 0.3,
        "rolling_friction": 0.0}
 
 
-def drop(semi_axes, blockiness, drop_gap=1e-4, tilt_deg=0.0, t_end=0.05, dt=5e-6):
+def drop(semi_axes, blockiness, drop_gap=1e-4, tilt_deg=0.0, t_end=0.05, dt=5e-6,
+         rolling_friction=0.0):
     """Drop a superquadric with its c axis vertical from `drop_gap` above the floor,
-    optionally tilted about x. Returns the Simulation and the static prediction."""
+    optionally tilted about x, under LAW with the given mu_r. Returns the Simulation and
+    the static prediction."""
     a, b, c = semi_axes
     n1, n2 = blockiness
     sq = pardem.Superquadric(a, b, c, n1, n2)
@@ -28,7 +30,7 @@ def drop(semi_axes, blockiness, drop_gap=1e-4, tilt_deg=0.0, t_end=0.05, dt=5e-6
     half = math.radians(tilt_deg) / 2.0
     shape = {"kind": "superquadric", "semi_axes": list(semi_axes),
              "blockiness": list(blockiness), "material": "grain"}
-    inter = [dict(materials=["grain", "wall"], **LAW)]
+    inter = [dict(materials=["grain", "wall"], **dict(LAW, rolling_friction=rolling_friction))]
     sim = make_sim(dt, shapes={"body": shape}, gravity=(0.0, 0.0, -G),
                    particles=[{"shape": "body", "position": [0.0, 0.0, c + drop_gap + 1e-4 * tilt_deg],
                                "orientation": [math.cos(half), math.sin(half), 0.0, 0.0]}],

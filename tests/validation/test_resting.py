@@ -24,8 +24,8 @@ from resting import drop
         "0.06, 0.12 and 0.24 s): a contact point on the spin axis has no torsional "
         "friction (mu_r = 0 here)")),
 ])
-def test_flat_drop_comes_to_rest(semi_axes, blockiness):
-    r = drop(semi_axes, blockiness, drop_gap=3e-4, t_end=0.06)
+def test_flat_drop_comes_to_rest(semi_axes, blockiness, rolling_friction=0.0):
+    r = drop(semi_axes, blockiness, drop_gap=3e-4, t_end=0.06, rolling_friction=rolling_friction)
     c, delta = r["c"], r["delta"]
     assert r["kinetic_ratio"] < 1e-12                   # K / (m g c)
     assert abs((c - r["height"]) - delta) < 1e-3 * delta + r["amplitude"]
@@ -33,3 +33,12 @@ def test_flat_drop_comes_to_rest(semi_axes, blockiness):
     assert r["tilt"] < 1e-4                               # degrees
     assert r["sim"].stats.wall_contacts == 1
     assert r["sim"].stats.total_solver_failures == 0
+
+
+def test_flat_n6_drop_comes_to_rest_with_rolling_resistance():
+    """The n = 6 box of the xfail above with the seed's rolling resistance (Eq. 18) at
+    mu_r = 0.05, the packing beds' value: the resisting torque on the rocking and on the
+    spin takes out the landing chatter (drift 1.2e-5 c, K/(m g c) ~ 1e-27; mu_r = 0.02
+    still drifts 2.5e-4 c). Not every face is cured: an n = 10 box still drifts 1.2 % of c
+    and keeps K/(m g c) ~ 2e-9 with mu_r = 0.05 (single support point, as above)."""
+    test_flat_drop_comes_to_rest((2.5e-3, 2e-3, 1.5e-3), (6.0, 6.0), rolling_friction=0.05)
