@@ -610,6 +610,7 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
     cost_at_frame = sim.timings["forces"]
     imbalance = 1.0
     rest = _rest_monitor(sim, scene)
+    stopped_at_rest = False
     if rest is not None:
         rest_scale = _rest_energy_scale(sim) * n_bodies
         say(f"pardem: stops early once at rest: kinetic energy per body below "
@@ -649,9 +650,8 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
                 imbalance = float(costs.max() / costs.mean()) if costs.mean() > 0 else 1.0
                 write(writer)
                 if rest is not None and rest.update(sim.time, sim.kinetic_energy() / rest_scale):
-                    say(f"pardem: at rest at t = {sim.time:.6g} s (kinetic energy per body "
-                        f"{rest.latest:.3g} m g d_eq, below {rest.threshold:g} since "
-                        f"t = {rest.below_since:.6g} s); stopping before t_end")
+                    progress.total = sim.step_index  # the run ends here: 100 %
+                    stopped_at_rest = True
                     break
             if checkpoint_every and sim.step_index % checkpoint_every == 0 \
                     and sim.step_index < steps:  # the last one follows the loop
@@ -661,6 +661,10 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
     contacts = sim.contact_count()
     failures = int(sim.domain.sum(np.array([float(sim.stats.total_solver_failures)]))[0])
     progress.finish(sim.step_index, sim.time, contacts, failures)
+    if stopped_at_rest:
+        say(f"pardem: at rest at t = {sim.time:.6g} s (kinetic energy per body "
+            f"{rest.latest:.3g} m g d_eq, below {rest.threshold:g} since "
+            f"t = {rest.below_since:.6g} s): stopped before t_end")
     wall = time.perf_counter() - started
     steps = sim.step_index - first_step  # the steps this run took (a restart, an early stop)
     kinetic = sim.kinetic_energy()
