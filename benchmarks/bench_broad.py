@@ -12,6 +12,11 @@
    test with and without the cached axis.
 3. Multi-superquadric bed: element pairs and OBB sweep time when all element pairs of a
    near body pair are kept against pruned by element spheres.
+4. In production: the settled 1500-grain pour (runs/bench/pour_superquadric.toml, the
+   checkpoint of settled.py), 300 steps of the contact sweep; per step, how many
+   candidate element pairs are skipped on their separation budget, rejected by the
+   screens, solved apart (Newton work on a pair that does not touch) and touching.
+   Counts only, no timing.
 """
 from __future__ import annotations
 
@@ -183,7 +188,37 @@ def bench_multi_prune():
               f"{np.count_nonzero(~separated)} left for the narrow phase")
 
 
+def bench_production(steps=300):
+    """Section 4: the sweep's own counters in a settled bed."""
+    from pathlib import Path
+
+    from mpi4py import MPI
+
+    from pardem.forces.sweep import STAT_SKIPPED
+    from pardem.scene import load_scene
+    from pardem.simulation import Simulation
+    from settled import settled_checkpoint
+
+    scene_path = str(Path(__file__).resolve().parents[1] / "runs" / "bench" / "pour_superquadric.toml")
+    scene = load_scene(scene_path)
+    sim = Simulation.from_checkpoint(scene, settled_checkpoint(scene, scene_path, 30000),
+                                     comm=MPI.COMM_SELF)
+    rows = []
+    for _ in range(steps):
+        sim.step(1)
+        s = sim.stats
+        rows.append((len(sim.pairs), sim._pair_stats[STAT_SKIPPED], s.solves, s.contacts))
+    pairs, skipped, solves, touching = np.mean(np.array(rows, dtype=float), axis=0)
+    screened = pairs - skipped - solves
+    apart = pairs - touching
+    print(f"4. settled 1500-grain bed, {steps} steps, per step: {pairs:.0f} candidate element "
+          f"pairs, {touching:.0f} touching; of the {apart:.0f} apart, {skipped:.0f} skipped on "
+          f"their budget, {screened:.0f} rejected by the screens, {solves - touching:.0f} solved "
+          f"(Newton work on a pair apart: {(solves - touching) / apart:.2%})")
+
+
 if __name__ == "__main__":
     bench_cell_list()
     bench_obb()
     bench_multi_prune()
+    bench_production()
