@@ -4,7 +4,7 @@ import pytest
 
 from pardem.forces.pair import (effective_parameters, interaction_parameters,
                                 pair_force_friction, pair_force_full, pair_force_normal,
-                                pair_force_rolling, select_pair_force)
+                                pair_force_rolling)
 
 EFF = effective_parameters(1e8, 0.25, 2.5e-3, 1.6e-4, 2e8, 0.3, 3e-3, 2.8e-4)
 INTER = interaction_parameters(0.3, 0.3, 0.3, 0.05, 1e8, 0.25, 2e8, 0.3)
@@ -73,8 +73,6 @@ def test_variants_agree_with_full_kernel_when_terms_vanish():
     assert np.array_equal(f_normal, f_roll) and not np.allclose(t_normal, t_roll)
     n_only = np.abs(np.cross(f_normal, n)).max()
     assert n_only < 1e-12 * np.linalg.norm(f_normal)
-    assert select_pair_force(False, False) is pair_force_normal
-    assert select_pair_force(True, True) is pair_force_full
 
 
 def test_clipping_removes_attraction():

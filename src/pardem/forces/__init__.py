@@ -6,7 +6,7 @@ from pardem.forces.normal import (damping_from_restitution, hertz_contact_time,
                                   hertz_max_overlap, normal_force, restitution_from_damping)
 from pardem.forces.pair import (effective_parameters, interaction_parameters,
                                 pair_force_friction, pair_force_full, pair_force_normal,
-                                pair_force_rolling, select_pair_force)
+                                pair_force_rolling)
 from pardem.forces.rolling import rolling_torque
 from pardem.forces.tangential import (advance_history, max_tangential_displacement,
                                       project_history, tangential_force)
@@ -18,4 +18,4 @@ __all__ = ["advance_history", "damping_from_restitution", "effective_mass",
            "max_tangential_displacement", "normal_force", "pair_force_friction",
            "pair_force_full", "pair_force_normal", "pair_force_rolling",
            "project_history", "restitution_from_damping", "rolling_torque",
-           "select_pair_force", "slip_ratio", "tangential_force"]
+           "slip_ratio", "tangential_force"]

@@ -18,12 +18,12 @@ Parameter vectors (float64, built once per pair of materials / elements):
     effective   = [E*, R*, m*]                     (EFF_* indices; effective.py)
     interaction = [C_n, C_t, mu_s, mu_r, s]        (INT_* indices; s = E*/(4 G*))
 
-Specialisation: the four public kernels differ only in which terms they evaluate and are
-made from one body, ``_pair_force``, inlined at the Numba IR level with literal
-True/False flags, so LLVM removes the unused branches: a scene without friction or
-rolling calls ``pair_force_normal`` and never touches the tangential history or the
-rolling law. ``select_pair_force`` picks one for a scene; loop kernels receive it as a
-first-class function argument and compile once per variant.
+Specialisation: the four public kernels (one contact each, for tests and single-contact
+use) differ only in which terms they evaluate and are made from one body,
+``_pair_force``, inlined at the Numba IR level with literal True/False flags, so LLVM
+removes the unused branches. The contact sweeps (forces.sweep) inline ``_pair_force``
+with the scene's with_tangential / with_rolling flags as runtime booleans: a term the
+scene lacks costs one branch per contact (bench_specialise: 1 - 6 % for the rolling law).
 """
 import numpy as np
 
@@ -139,10 +139,3 @@ def pair_force_full(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effectiv
     return _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
                        interaction, history, dt, clip_attraction, force_i, torque_i,
                        torque_j, True, True)[0]
-
-
-def select_pair_force(tangential, rolling):
-    """The specialised pair kernel for a scene with or without friction and rolling."""
-    if tangential:
-        return pair_force_full if rolling else pair_force_friction
-    return pair_force_rolling if rolling else pair_force_normal
