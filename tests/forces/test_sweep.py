@@ -138,3 +138,51 @@ def test_a_plain_scene_takes_the_plain_only_sweep_and_it_gives_the_general_sweep
     np.testing.assert_array_equal(sim.bodies.force, plain[0])
     np.testing.assert_array_equal(sim.bodies.torque, plain[1])
     np.testing.assert_array_equal(sim.pair_history.floats, plain[2])
+
+
+CLUMPS = SETTLING.replace('''[shapes.grain]
+kind = "superquadric"
+semi_axes = [1.0, 1.0, 1.5]
+blockiness = [4.0, 4.0]''', '''[shapes.grain]
+kind = "multi-superquadric"
+elements = [
+  { semi_axes = [1.0, 1.0, 1.0], blockiness = [2.0, 2.0], offset = [-0.7, 0.0, 0.0] },
+  { semi_axes = [0.8, 0.8, 0.8], blockiness = [2.0, 2.0], offset = [0.7, 0.0, 0.0] },
+]''').replace("count = 60", "count = 30")
+
+
+def test_a_sphere_clump_scene_takes_the_closed_form_sweep_with_the_general_sweeps_forces(monkeypatch):
+    """Two-sphere clumps: every element a sphere, none at its body's centre, so every
+    touching pair goes through the solve call, which pair_sweep_spheres replaces by the
+    closed form (no Newton solver compiled). Same forces bit for bit as the general
+    sweep, and the insertion picks its sphere kernel too."""
+    from pardem.forces.sweep import pair_sweep, pair_sweep_spheres, select_pair_sweep
+    from pardem.insertion import place_candidates_spheres, select_place_candidates
+
+    import pardem.insertion
+
+    sim = Simulation(parse_scene(CLUMPS))
+    with monkeypatch.context() as patch:  # the general insertion places the same bodies
+        patch.setattr(pardem.insertion, "select_place_candidates",
+                      lambda params: pardem.insertion.place_candidates)
+        general = Simulation(parse_scene(CLUMPS))
+    np.testing.assert_array_equal(general.bodies.position, sim.bodies.position)
+    np.testing.assert_array_equal(general.bodies.quaternion, sim.bodies.quaternion)
+    assert select_pair_sweep(sim.elements.elem_params) is pair_sweep_spheres
+    assert select_place_candidates(sim.elements.elem_params) is place_candidates_spheres
+    assert not sim.elements.elem_centred_sphere.any()
+    sim.step(12000)
+    assert sim.stats.contacts > 8
+    floats = sim.pair_history.floats.copy()
+    ints = sim.pair_history.ints.copy()
+    wall_floats = sim.wall_history.floats.copy()
+    sim._compute_forces()
+    spheres = (sim.bodies.force.copy(), sim.bodies.torque.copy(), sim.pair_history.floats.copy())
+    sim.pair_history.floats[:] = floats
+    sim.pair_history.ints[:] = ints
+    sim.wall_history.floats[:] = wall_floats
+    sim._pair_sweep = pair_sweep
+    sim._compute_forces()
+    np.testing.assert_array_equal(sim.bodies.force, spheres[0])
+    np.testing.assert_array_equal(sim.bodies.torque, spheres[1])
+    np.testing.assert_array_equal(sim.pair_history.floats, spheres[2])
