@@ -465,7 +465,7 @@ and free surface (median column top); global fraction = particle volume / (floor
 body top); coordination = 2 contacts / particles (all particles; "bulk" = those centred in the
 bulk box). ± is the standard error of the mean over the seeds at rest (none shown for one seed).
 
-| bed | family | parameters | bulk fraction | global fraction | coordination | bulk coordination | at rest | t_end (s) | wall time per run (s) |
+| bed | family | parameters | bulk fraction | global fraction | coordination | bulk coordination | at rest | at rest by (s), latest seed | wall time per run (s) |
 | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |
 {chr(10).join(rows)}
 
