@@ -18,10 +18,9 @@ import numpy as np
 from numba import njit
 
 from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
-                                   SOLVER_GENERAL, SOLVER_PLAIN, SOLVER_SPHERES,
                                    STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
-                                   all_plain_separable, all_spheres, solve_element_pair,
-                                   solve_plain_element_pair, sphere_contact)
+                                   all_plain_separable, solve_element_pair,
+                                   solve_plain_element_pair)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.shapes.quaternion import quat_to_matrix
 
@@ -43,7 +42,7 @@ def random_unit_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
 @njit(inline="always")
 def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_quat,
                       elem_equal_radius, elem_box_lo, elem_box_hi, gap, work, system,
-                      morph, mats, vecs, solver):
+                      morph, mats, vecs, all_plain):
     body_rot_i, body_rot_j, elem_rot, rot_i, rot_j = mats[0], mats[1], mats[2], mats[3], mats[4]
     origin_i, origin_j, centre_i, centre_j = vecs[0], vecs[1], vecs[2], vecs[3]
     half_i, half_j, gap_vec, midway, normal, point = vecs[4], vecs[5], vecs[6], vecs[7], \
@@ -65,12 +64,7 @@ def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_qua
         return False
     # int() and bool() make the constants runtime values: as literals in the signature
     # they would compile the whole solver a second time (the sweep passes variables)
-    # solver, a constant, compiles only the scene's solver (forces.sweep.select_pair_sweep)
-    if solver == SOLVER_SPHERES:
-        overlap = sphere_contact(origin_i, elem_params[ei, 0], origin_j, elem_params[ej, 0],
-                                 normal, point)
-        status = STATUS_CONVERGED
-    elif solver == SOLVER_PLAIN:
+    if all_plain:  # a constant: the scene's solver only (forces.sweep.select_pair_sweep)
         overlap, status, _, _ = solve_plain_element_pair(
             elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
             elem_params[ej], origin_j, rot_j, elem_equal_radius[ej], midway, 1.0,
@@ -104,42 +98,21 @@ def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_positi
                              placed_quat, placed_shape, n_placed, bound_radius,
                              shape_elem_start, elem_params, elem_offset, elem_quat,
                              elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
-                             grid_dims, cell_head, next_in_cell, SOLVER_GENERAL)
+                             grid_dims, cell_head, next_in_cell, False)
 
 
 @njit(cache=True)
 def place_candidates_plain(cand_position, cand_quat, cand_shape, needed, placed_position,
-                     placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
-                     elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo,
-                     elem_box_hi, grid_lo, cell_edge, grid_dims, cell_head, next_in_cell):
+                           placed_quat, placed_shape, n_placed, bound_radius,
+                           shape_elem_start, elem_params, elem_offset, elem_quat,
+                           elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
+                           grid_dims, cell_head, next_in_cell):
     """place_candidates when every element is plain (only the plain solver is compiled)."""
     return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                              placed_quat, placed_shape, n_placed, bound_radius,
                              shape_elem_start, elem_params, elem_offset, elem_quat,
                              elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
-                             grid_dims, cell_head, next_in_cell, SOLVER_PLAIN)
-
-
-@njit(cache=True)
-def place_candidates_spheres(cand_position, cand_quat, cand_shape, needed, placed_position,
-                     placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
-                     elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo,
-                     elem_box_hi, grid_lo, cell_edge, grid_dims, cell_head, next_in_cell):
-    """place_candidates when every element is a sphere (no Newton solver is compiled)."""
-    return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
-                             placed_quat, placed_shape, n_placed, bound_radius,
-                             shape_elem_start, elem_params, elem_offset, elem_quat,
-                             elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
-                             grid_dims, cell_head, next_in_cell, SOLVER_SPHERES)
-
-
-def select_place_candidates(elem_params: np.ndarray):
-    """The placement kernel for an element table (as forces.sweep.select_pair_sweep)."""
-    if all_spheres(elem_params):
-        return place_candidates_spheres
-    if all_plain_separable(elem_params):
-        return place_candidates_plain
-    return place_candidates
+                             grid_dims, cell_head, next_in_cell, True)
 
 
 @njit(inline="always")
@@ -147,7 +120,7 @@ def _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_posit
                       placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
                       elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo,
                       elem_box_hi, grid_lo, cell_edge, grid_dims, cell_head, next_in_cell,
-                      solver):
+                      all_plain):
     work = np.zeros((WORK_ROWS, 3))
     system = np.zeros((4, 5))
     morph = np.zeros((2, 8))
@@ -191,7 +164,7 @@ def _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_posit
                                                          ea, eb, elem_params, elem_offset,
                                                          elem_quat, elem_equal_radius,
                                                          elem_box_lo, elem_box_hi, gap, work,
-                                                         system, morph, mats, vecs, solver):
+                                                         system, morph, mats, vecs, all_plain):
                                         clear = False
                                         break
                                 if not clear:
@@ -261,7 +234,7 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
         next_in_cell[row] = cell_head[flat]
         cell_head[flat] = row
 
-    place = select_place_candidates(table.elem_params)
+    place = place_candidates_plain if all_plain_separable(table.elem_params) else place_candidates
     n_placed = n_fixed
     for index, (shape, count, lo, hi, seed) in enumerate(insertions):
         rng = np.random.default_rng(seed)

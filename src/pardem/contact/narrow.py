@@ -66,12 +66,6 @@ STATUS_LAST_ITERATE = 1
 STATUS_SPHERE_FALLBACK = 2
 STATUS_RETRY_CONVERGED = 3  # a retry converged: cold after a failed warm start, or the finer cold schedule
 
-# Which solvers a loop kernel compiles, passed as a constant so that Numba drops the
-# others before typing them (forces.sweep.select_pair_sweep, insertion):
-SOLVER_GENERAL = 0  # any pair: plain or general path per pair
-SOLVER_PLAIN = 1  # every element is_plain_separable: the plain scalar path only
-SOLVER_SPHERES = 2  # every element is_sphere: the closed form only, no Newton solver
-
 # Defaults chosen with benchmarks/bench_narrow.py (contact/defaults.py says why).
 DEFAULT_TOLERANCE = defaults.NEWTON_TOLERANCE
 DEFAULT_MAX_ITERATIONS = defaults.NEWTON_MAX_ITERATIONS
@@ -917,13 +911,6 @@ def is_sphere(params):
         if params[a] != params[0]:
             return False
     return True
-
-
-def all_spheres(elem_params: np.ndarray) -> bool:
-    """is_sphere for every row of an element table (numpy, for choosing a scene's
-    kernels in Python)."""
-    p = np.asarray(elem_params).reshape(-1, 8)
-    return bool(np.all((p[:, 6] == 2.0) & (p[:, 7] == 2.0) & np.all(p[:, 1:6] == p[:, :1], axis=1)))
 
 
 @kernel(inline="always")

@@ -12,8 +12,7 @@ passed here is expressed in the principal frame (simulation.principal_element_ta
 
 Specialisation: `pair_sweep` and `wall_sweep` take the scene's flags (friction, rolling)
 and skip the terms a scene does not use. A scene whose elements are all plain (n1 = n2,
-r+ = r-) runs `pair_sweep_plain`, which compiles the plain scalar solver only, and a
-scene of spheres `pair_sweep_spheres`, which compiles no Newton solver
+r+ = r-) runs `pair_sweep_plain`, which compiles the plain scalar solver only
 (`select_pair_sweep`). Two spheres centred on their bodies skip the
 rotations, the box test and the Newton solve (closed form).
 
@@ -24,11 +23,9 @@ import numpy as np
 from numba import njit
 
 from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
-from pardem.contact.narrow import (SOLVER_GENERAL, SOLVER_PLAIN, SOLVER_SPHERES,
-                                   STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
-                                   all_plain_separable, all_spheres, pose_element,
-                                   solve_element_pair, solve_plain_element_pair,
-                                   sphere_contact, sphere_midway_point, to_own_frame)
+from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
+                                   all_plain_separable, pose_element, solve_element_pair,
+                                   solve_plain_element_pair, sphere_contact, to_own_frame)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.contact.walls import element_wall_contact, sphere_wall_contact
 from pardem.forces.pair import _pair_force
@@ -133,46 +130,27 @@ def pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
 
 @njit(cache=True)
 def pair_sweep_plain(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-               body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-               elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-               pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-               max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-               force, torque, stats, n_owned, with_tangential, with_rolling):
+                     body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                     elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+                     pair_e_star, pair_interaction, history_floats, history_ints,
+                     tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
+                     clip_attraction, force, torque, stats, n_owned, with_tangential,
+                     with_rolling):
     """pair_sweep for a scene whose elements are all is_plain_separable (superquadrics
-    with n1 = n2): only the plain scalar solver is compiled (select_pair_sweep)."""
+    with n1 = n2, spheres): only the plain scalar solver is compiled (select_pair_sweep)."""
     _pair_sweep_plain(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_rot, elem_equal_radius, elem_box_lo,
-        elem_box_hi, elem_reach, elem_centred_sphere, use_gap, pair_e_star,
-        pair_interaction, history_floats, history_ints, tolerance, max_iterations,
-        morph_steps, distance_min_blockiness, dt, clip_attraction, force, torque, stats,
-        n_owned, with_tangential, with_rolling, np.zeros((WORK_ROWS, 3)),
-        np.zeros((4, 5)), np.zeros((2, 8)), np.zeros((PAIR_SCRATCH_ROWS, 3)))
-
-
-@njit(cache=True)
-def pair_sweep_spheres(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-               body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-               elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-               pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-               max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-               force, torque, stats, n_owned, with_tangential, with_rolling):
-    """pair_sweep for a scene whose elements are all spheres (multi-sphere clumps
-    included): the closed form only, no Newton solver is compiled (select_pair_sweep)."""
-    _pair_sweep_spheres(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-        body_material, elem_params, elem_offset, elem_rot, elem_equal_radius, elem_box_lo,
-        elem_box_hi, elem_reach, elem_centred_sphere, use_gap, pair_e_star,
-        pair_interaction, history_floats, history_ints, tolerance, max_iterations,
-        morph_steps, distance_min_blockiness, dt, clip_attraction, force, torque, stats,
-        n_owned, with_tangential, with_rolling, np.zeros((WORK_ROWS, 3)),
-        np.zeros((4, 5)), np.zeros((2, 8)), np.zeros((PAIR_SCRATCH_ROWS, 3)))
+                      body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                      elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+                      pair_e_star, pair_interaction, history_floats, history_ints,
+                      tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
+                      clip_attraction, force, torque, stats, n_owned, with_tangential,
+                      with_rolling, np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)),
+                      np.zeros((2, 8)), np.zeros((PAIR_SCRATCH_ROWS, 3)))
 
 
 def select_pair_sweep(elem_params: np.ndarray):
-    """The pair sweep for a scene's element table: pair_sweep_spheres when every element
-    is a sphere, pair_sweep_plain when every element is plain, else pair_sweep (each
-    compiles only the solvers its scene can reach)."""
-    if all_spheres(elem_params):
-        return pair_sweep_spheres
+    """The pair sweep for a scene's element table: pair_sweep_plain when every element
+    is plain (compiles only the plain solver), else pair_sweep."""
     if all_plain_separable(elem_params):
         return pair_sweep_plain
     return pair_sweep
@@ -180,11 +158,12 @@ def select_pair_sweep(elem_params: np.ndarray):
 
 @kernel
 def _pair_sweep_general(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-               body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-               elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-               pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-               max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-               force, torque, stats, n_owned, with_tangential, with_rolling, work, system, morph, scratch):
+                        body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                        elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+                        pair_e_star, pair_interaction, history_floats, history_ints,
+                        tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
+                        clip_attraction, force, torque, stats, n_owned, with_tangential,
+                        with_rolling, work, system, morph, scratch):
     # the settings and workspaces as tuples: an inlined call takes at most 30 arguments
     # (Python passes more as *args, which Numba cannot inline)
     _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
@@ -193,16 +172,17 @@ def _pair_sweep_general(pairs, position, body_rot, velocity, angular_velocity, b
                 pair_interaction, history_floats, history_ints, force, torque, stats,
                 (use_gap, tolerance, max_iterations, morph_steps, distance_min_blockiness,
                  dt, clip_attraction, n_owned, with_tangential, with_rolling),
-                (work, system, morph, scratch), SOLVER_GENERAL)
+                (work, system, morph, scratch), False)
 
 
 @kernel
 def _pair_sweep_plain(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-               body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-               elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-               pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-               max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-               force, torque, stats, n_owned, with_tangential, with_rolling, work, system, morph, scratch):
+                      body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                      elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+                      pair_e_star, pair_interaction, history_floats, history_ints,
+                      tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
+                      clip_attraction, force, torque, stats, n_owned, with_tangential,
+                      with_rolling, work, system, morph, scratch):
     # the settings and workspaces as tuples: an inlined call takes at most 30 arguments
     # (Python passes more as *args, which Numba cannot inline)
     _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
@@ -211,25 +191,7 @@ def _pair_sweep_plain(pairs, position, body_rot, velocity, angular_velocity, bod
                 pair_interaction, history_floats, history_ints, force, torque, stats,
                 (use_gap, tolerance, max_iterations, morph_steps, distance_min_blockiness,
                  dt, clip_attraction, n_owned, with_tangential, with_rolling),
-                (work, system, morph, scratch), SOLVER_PLAIN)
-
-
-@kernel
-def _pair_sweep_spheres(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-               body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-               elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-               pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-               max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-               force, torque, stats, n_owned, with_tangential, with_rolling, work, system, morph, scratch):
-    # the settings and workspaces as tuples: an inlined call takes at most 30 arguments
-    # (Python passes more as *args, which Numba cannot inline)
-    _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, pair_e_star,
-                pair_interaction, history_floats, history_ints, force, torque, stats,
-                (use_gap, tolerance, max_iterations, morph_steps, distance_min_blockiness,
-                 dt, clip_attraction, n_owned, with_tangential, with_rolling),
-                (work, system, morph, scratch), SOLVER_SPHERES)
+                (work, system, morph, scratch), True)
 
 
 @kernel(inline="always")
@@ -237,13 +199,14 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                 elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, pair_e_star,
                 pair_interaction, history_floats, history_ints, force, torque, stats,
-                settings, workspaces, solver):
+                settings, workspaces, all_plain):
     """pair_sweep's loop, without reference counting (pardem.jit). settings: (use_gap,
     tolerance, max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
     n_owned, with_tangential, with_rolling) as pair_sweep takes them; workspaces: (work,
     system, morph) the narrow-phase workspaces and scratch (PAIR_SCRATCH_ROWS, 3), one
-    pair's poses and vectors. solver (a constant, SOLVER_*): the solvers the scene's
-    elements need; the others are never compiled."""
+    pair's poses and vectors. all_plain (a constant): every element is plain, so the
+    solve takes the plain path without the per-pair test and the general solver is never
+    compiled."""
     (use_gap, tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
      clip_attraction, n_owned, with_tangential, with_rolling) = settings
     work, system, morph, scratch = workspaces
@@ -321,14 +284,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                     midway[d] = (position[bi, d] + body_rot_i[d, 0] * history_floats[k, 3]
                                  + body_rot_i[d, 1] * history_floats[k, 4]
                                  + body_rot_i[d, 2] * history_floats[k, 5])
-            if solver == SOLVER_SPHERES:  # sphere elements off their bodies' centres
-                overlap = sphere_contact(origin_i, elem_params[ei, 0], origin_j,
-                                         elem_params[ej, 0], normal, point)
-                lam = sphere_midway_point(origin_i, elem_params[ei, 0], origin_j,
-                                          elem_params[ej, 0], midway)
-                status = STATUS_CONVERGED
-                iterations = 0
-            elif solver == SOLVER_PLAIN:
+            if all_plain:
                 overlap, status, iterations, lam = solve_plain_element_pair(
                     elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
                     elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
