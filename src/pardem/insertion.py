@@ -19,8 +19,7 @@ from numba import njit
 
 from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
                                    STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
-                                   all_plain_separable, solve_element_pair,
-                                   solve_plain_element_pair)
+                                   solve_element_pair)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.shapes.quaternion import quat_to_matrix
 
@@ -39,10 +38,10 @@ def random_unit_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
     return q
 
 
-@njit(inline="always")
+@njit(cache=True)
 def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_quat,
                       elem_equal_radius, elem_box_lo, elem_box_hi, gap, work, system,
-                      morph, mats, vecs, all_plain):
+                      morph, mats, vecs):
     body_rot_i, body_rot_j, elem_rot, rot_i, rot_j = mats[0], mats[1], mats[2], mats[3], mats[4]
     origin_i, origin_j, centre_i, centre_j = vecs[0], vecs[1], vecs[2], vecs[3]
     half_i, half_j, gap_vec, midway, normal, point = vecs[4], vecs[5], vecs[6], vecs[7], \
@@ -62,22 +61,13 @@ def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_qua
         half_j[d] += gap
     if box_separating_axis(rot_i, half_i, rot_j, half_j, gap_vec, NO_AXIS) != NO_AXIS:
         return False
-    # int() and bool() make the constants runtime values: as literals in the signature
-    # they would compile the whole solver a second time (the sweep passes variables)
-    if all_plain:  # a constant: the scene's solver only (forces.sweep.select_pair_sweep)
-        overlap, status, _, _ = solve_plain_element_pair(
-            elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
-            elem_params[ej], origin_j, rot_j, elem_equal_radius[ej], midway, 1.0,
-            bool(False), INSERT_TOLERANCE, int(INSERT_MAX_ITERATIONS),
-            int(DEFAULT_MORPH_STEPS), DEFAULT_DISTANCE_MIN_BLOCKINESS, normal, point, work,
-            system, morph)
-    else:
-        overlap, status, _, _ = solve_element_pair(
-            elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
-            elem_params[ej], origin_j, rot_j, elem_equal_radius[ej], midway, 1.0,
-            bool(False), INSERT_TOLERANCE, int(INSERT_MAX_ITERATIONS),
-            int(DEFAULT_MORPH_STEPS), DEFAULT_DISTANCE_MIN_BLOCKINESS, normal, point, work,
-            system, morph)
+    overlap, status, _, _ = solve_element_pair(
+        elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
+        # int() and bool() make the constants runtime values: as literals in the signature
+        # they would compile the whole solver a second time (the sweep passes variables)
+        elem_params[ej], origin_j, rot_j, elem_equal_radius[ej], midway, 1.0, bool(False),
+        INSERT_TOLERANCE, int(INSERT_MAX_ITERATIONS), int(DEFAULT_MORPH_STEPS),
+        DEFAULT_DISTANCE_MIN_BLOCKINESS, normal, point, work, system, morph)
     if status != STATUS_CONVERGED and status != STATUS_RETRY_CONVERGED:
         return True  # undecided: refuse the candidate rather than risk an overlap
     return overlap > -gap
@@ -94,33 +84,6 @@ def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_positi
     accepted ones; cell_head / next_in_cell are a linked-list cell grid over them.
     Returns (n_placed after, candidates consumed).
     """
-    return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
-                             placed_quat, placed_shape, n_placed, bound_radius,
-                             shape_elem_start, elem_params, elem_offset, elem_quat,
-                             elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
-                             grid_dims, cell_head, next_in_cell, False)
-
-
-@njit(cache=True)
-def place_candidates_plain(cand_position, cand_quat, cand_shape, needed, placed_position,
-                           placed_quat, placed_shape, n_placed, bound_radius,
-                           shape_elem_start, elem_params, elem_offset, elem_quat,
-                           elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
-                           grid_dims, cell_head, next_in_cell):
-    """place_candidates when every element is plain (only the plain solver is compiled)."""
-    return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
-                             placed_quat, placed_shape, n_placed, bound_radius,
-                             shape_elem_start, elem_params, elem_offset, elem_quat,
-                             elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
-                             grid_dims, cell_head, next_in_cell, True)
-
-
-@njit(inline="always")
-def _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
-                      placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
-                      elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo,
-                      elem_box_hi, grid_lo, cell_edge, grid_dims, cell_head, next_in_cell,
-                      all_plain):
     work = np.zeros((WORK_ROWS, 3))
     system = np.zeros((4, 5))
     morph = np.zeros((2, 8))
@@ -164,7 +127,7 @@ def _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_posit
                                                          ea, eb, elem_params, elem_offset,
                                                          elem_quat, elem_equal_radius,
                                                          elem_box_lo, elem_box_hi, gap, work,
-                                                         system, morph, mats, vecs, all_plain):
+                                                         system, morph, mats, vecs):
                                         clear = False
                                         break
                                 if not clear:
@@ -234,7 +197,6 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
         next_in_cell[row] = cell_head[flat]
         cell_head[flat] = row
 
-    place = place_candidates_plain if all_plain_separable(table.elem_params) else place_candidates
     n_placed = n_fixed
     for index, (shape, count, lo, hi, seed) in enumerate(insertions):
         rng = np.random.default_rng(seed)
@@ -246,7 +208,7 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
             position = lo + (hi - lo) * rng.random((BATCH, 3))
             quat = random_unit_quaternions(rng, BATCH)
             shapes = np.full(BATCH, shape, dtype=np.int64)
-            n_placed, used = place(
+            n_placed, used = place_candidates(
                 position, quat, shapes, wanted_end - n_placed, placed_position, placed_quat,
                 placed_shape, n_placed, bound, table.shape_elem_start, table.elem_params,
                 table.elem_offset, table.elem_quat, table.elem_equal_radius,

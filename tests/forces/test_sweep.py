@@ -106,35 +106,3 @@ def test_skipping_the_box_test_for_touching_pairs_gives_the_same_forces():
     assert sim.stats.contacts == skipped[2]
     np.testing.assert_allclose(sim.bodies.force, skipped[0], rtol=0, atol=1e-12 * np.abs(skipped[0]).max())
     np.testing.assert_allclose(sim.bodies.torque, skipped[1], rtol=0, atol=1e-12 * np.abs(skipped[1]).max())
-
-
-def test_a_plain_scene_takes_the_plain_only_sweep_and_it_gives_the_general_sweeps_forces():
-    """select_pair_sweep: the plain-only variant for a table of plain elements (it never
-    compiles the general solver), the general one as soon as one element is not plain;
-    on a plain bed both give the same forces bit for bit (the general sweep sends plain
-    pairs down the same plain path)."""
-    from pardem.forces.sweep import pair_sweep, pair_sweep_plain, select_pair_sweep
-
-    sim = Simulation(parse_scene(SETTLING))
-    assert select_pair_sweep(sim.elements.elem_params) is pair_sweep_plain
-    poly = sim.elements.elem_params.copy()
-    poly[0, 1] *= 1.1  # r- != r+ on x: a poly-superquadric octant pair
-    assert select_pair_sweep(poly) is pair_sweep
-    mixed = sim.elements.elem_params.copy()
-    mixed[0, 7] = 3.0  # n1 != n2
-    assert select_pair_sweep(mixed) is pair_sweep
-    sim.step(4000)
-    assert sim.stats.contacts > 10
-    floats = sim.pair_history.floats.copy()
-    ints = sim.pair_history.ints.copy()
-    wall_floats = sim.wall_history.floats.copy()
-    sim._compute_forces()
-    plain = (sim.bodies.force.copy(), sim.bodies.torque.copy(), sim.pair_history.floats.copy())
-    sim.pair_history.floats[:] = floats
-    sim.pair_history.ints[:] = ints
-    sim.wall_history.floats[:] = wall_floats
-    sim._pair_sweep = pair_sweep
-    sim._compute_forces()
-    np.testing.assert_array_equal(sim.bodies.force, plain[0])
-    np.testing.assert_array_equal(sim.bodies.torque, plain[1])
-    np.testing.assert_array_equal(sim.pair_history.floats, plain[2])

@@ -41,10 +41,6 @@ Robustness (docs/physics.md, "Contact detection"):
 Fast paths: two spheres (n1 = n2 = 2 and six equal semi-axes) are solved analytically;
 two plain elements (r+ = r- on every axis) with n1 = n2 each run the same iteration on
 scalars (plain_midway_newton; selected by is_plain_separable in solve_element_pair).
-Each stage past the midway solve (cold start, contact, surface distance) has a plain and
-a general kernel, made from one inlined body with a constant `plain`: a scene whose
-elements are all plain calls solve_plain_element_pair and never compiles the general
-solver (forces.sweep.select_pair_sweep); solve_element_pair picks per pair.
 Integer blockiness uses the repeated-squaring branch inside pardem.shapes.kernels.
 """
 from __future__ import annotations
@@ -437,14 +433,6 @@ def is_plain_separable(params):
     return params[0] == params[1] and params[2] == params[3] and params[4] == params[5] and params[6] == params[7]
 
 
-def all_plain_separable(elem_params: np.ndarray) -> bool:
-    """is_plain_separable for every row of an element table (numpy, for choosing a
-    scene's kernels in Python)."""
-    p = np.asarray(elem_params).reshape(-1, 8)
-    return bool(np.all((p[:, 0] == p[:, 1]) & (p[:, 2] == p[:, 3]) & (p[:, 4] == p[:, 5])
-                       & (p[:, 6] == p[:, 7])))
-
-
 @kernel(inline="always")
 def plain_value_grad_diag(x, y, z, axes, n, exponent):
     """G at own-frame (x, y, z) of a plain n1 = n2 element, axes = reciprocal semi-axes.
@@ -678,8 +666,8 @@ def pair_exponent(p_i, p_j, distance_min_blockiness):
     return 1.0
 
 
-@kernel(inline="always")
-def _cold_start(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
+@kernel
+def cold_start_newton(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
     """Sphere start (sphere_midway_point) morphed over morph_steps shapes, then the true pair.
 
     plain: both elements is_plain_separable (so are their morph shapes).
@@ -710,26 +698,6 @@ def _cold_start(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_
     return ok, total + its, lam, G_i, G_j
 
 
-@kernel
-def cold_start_plain(p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
-    """_cold_start on the plain scalar path."""
-    return _cold_start(True, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
-
-
-@kernel
-def cold_start_general(p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
-    """_cold_start on the general path."""
-    return _cold_start(False, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
-
-
-@kernel(inline="always")
-def cold_start_newton(plain, p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph):
-    """_cold_start by the plain or the general kernel (a constant `plain` compiles one)."""
-    if plain:
-        return cold_start_plain(p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
-    return cold_start_general(p_i, r_i, p_j, o_ij, R_ij, r_j, scale, X, tolerance, max_iterations, morph_steps, distance_min_blockiness, work, system, morph)
-
-
 # ------------------------------------------------------------------ surface points
 
 
@@ -749,8 +717,8 @@ def own_gauge_step(G, slope, exponent, n1):
     return -(gauge - 1.0) / (ratio * gauge / base * slope)
 
 
-@kernel(inline="always")
-def _surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, plain):
+@kernel
+def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, plain):
     """t with X0 + t n on the surface, by 1-D Newton on the own gauge g = h^(1/n1) - 1.
 
     The seed's gamma/tau iteration (after Eq. 13) on g instead of F. The start t is the
@@ -794,27 +762,7 @@ def _surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, pla
 
 
 @kernel
-def surface_distance_plain(params, origin, rot, X0, n, t, length_tolerance, grad):
-    """_surface_distance on the plain scalar path."""
-    return _surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, True)
-
-
-@kernel
-def surface_distance_general(params, origin, rot, X0, n, t, length_tolerance, grad):
-    """_surface_distance on the general path."""
-    return _surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, False)
-
-
-@kernel(inline="always")
-def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, plain):
-    """_surface_distance by the plain or the general kernel (a constant `plain` compiles one)."""
-    if plain:
-        return surface_distance_plain(params, origin, rot, X0, n, t, length_tolerance, grad)
-    return surface_distance_general(params, origin, rot, X0, n, t, length_tolerance, grad)
-
-
-@kernel(inline="always")
-def _contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work):
+def contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work):
     """Normal, overlap gamma - tau and midpoint contact point from a midway point X0
     inside both elements (i's frame; G, grad at X0 from the Newton solve).
 
@@ -836,26 +784,6 @@ def _contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i,
     for a in range(3):
         point[a] = X0[a] + half * normal[a]
     return gamma - tau, ok_i and ok_j
-
-
-@kernel
-def contact_from_midway_plain(p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work):
-    """_contact_from_midway on the plain scalar path."""
-    return _contact_from_midway(True, p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work)
-
-
-@kernel
-def contact_from_midway_general(p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work):
-    """_contact_from_midway on the general path."""
-    return _contact_from_midway(False, p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work)
-
-
-@kernel(inline="always")
-def contact_from_midway(plain, p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work):
-    """_contact_from_midway by the plain or the general kernel (a constant `plain` compiles one)."""
-    if plain:
-        return contact_from_midway_plain(p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work)
-    return contact_from_midway_general(p_i, p_j, o_ij, R_ij, exponent, X0, G_i, grad_i, G_j, grad_j, length_tolerance, normal, point, work)
 
 
 @kernel(inline="always")
@@ -921,8 +849,8 @@ def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tol
     return solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
 
 
-@kernel(inline="always")
-def _solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
+@kernel
+def solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
     """Contact of one element pair in world coordinates, with the full fallback chain.
 
     p: parameters (float64[8]), o/R: world origin and rotation, r: equal-volume radius.
@@ -1004,28 +932,6 @@ def _solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam
     for a in range(3):
         normal[a] = R_i[a, 0] * normal_own[0] + R_i[a, 1] * normal_own[1] + R_i[a, 2] * normal_own[2]
     return overlap, status, iterations, abs(lam)
-
-
-@kernel
-def solve_plain_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
-    """_solve_element_pair_on for two is_plain_separable elements: only the plain scalar
-    path is compiled. The sweeps of a scene whose elements are all plain call this one
-    (a sphere-and-superquadric scene with n1 = n2 never compiles the general solver)."""
-    return _solve_element_pair_on(True, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
-
-
-@kernel
-def solve_general_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
-    """_solve_element_pair_on on the general path (any two elements)."""
-    return _solve_element_pair_on(False, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
-
-
-@kernel
-def solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
-    """_solve_element_pair_on on the plain path when plain, else on the general one."""
-    if plain:
-        return solve_plain_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
-    return solve_general_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
 
 
 # ---------------------------------------------------------------------- the sweep

@@ -11,9 +11,7 @@ Bodies are posed by their PRINCIPAL quaternion (dynamics.integrator); the elemen
 passed here is expressed in the principal frame (simulation.principal_element_table).
 
 Specialisation: `pair_sweep` and `wall_sweep` take the scene's flags (friction, rolling)
-and skip the terms a scene does not use. A scene whose elements are all plain (n1 = n2,
-r+ = r-) runs `pair_sweep_plain`, which compiles the plain scalar solver only
-(`select_pair_sweep`). Two spheres centred on their bodies skip the
+and skip the terms a scene does not use. Two spheres centred on their bodies skip the
 rotations, the box test and the Newton solve (closed form).
 
 Each sweep is a thin allocating wrapper around a `pardem.jit.kernel` loop: the loop runs
@@ -24,8 +22,8 @@ from numba import njit
 
 from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
-                                   all_plain_separable, pose_element, solve_element_pair,
-                                   solve_plain_element_pair, sphere_contact, to_own_frame)
+                                   pose_element, solve_element_pair, sphere_contact,
+                                   to_own_frame)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.contact.walls import element_wall_contact, sphere_wall_contact
 from pardem.forces.pair import _pair_force
@@ -118,98 +116,27 @@ def pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
     18 (a scene without a term never evaluates it). Rows below n_owned are this rank's
     bodies: a pair is counted in the stats only where its first (lower-id) body is owned,
     so a pair across a slab boundary, evaluated on both ranks, is counted once."""
-    _pair_sweep_general(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                        body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                        elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-                        pair_e_star, pair_interaction, history_floats, history_ints,
-                        tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
-                        clip_attraction, force, torque, stats, n_owned, with_tangential,
-                        with_rolling, np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)),
-                        np.zeros((2, 8)), np.zeros((PAIR_SCRATCH_ROWS, 3)))
-
-
-@njit(cache=True)
-def pair_sweep_plain(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                     body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                     elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-                     pair_e_star, pair_interaction, history_floats, history_ints,
-                     tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
-                     clip_attraction, force, torque, stats, n_owned, with_tangential,
-                     with_rolling):
-    """pair_sweep for a scene whose elements are all is_plain_separable (superquadrics
-    with n1 = n2, spheres): only the plain scalar solver is compiled (select_pair_sweep)."""
-    _pair_sweep_plain(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                      body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                      elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-                      pair_e_star, pair_interaction, history_floats, history_ints,
-                      tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
-                      clip_attraction, force, torque, stats, n_owned, with_tangential,
-                      with_rolling, np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)),
-                      np.zeros((2, 8)), np.zeros((PAIR_SCRATCH_ROWS, 3)))
-
-
-def select_pair_sweep(elem_params: np.ndarray):
-    """The pair sweep for a scene's element table: pair_sweep_plain when every element
-    is plain (compiles only the plain solver), else pair_sweep."""
-    if all_plain_separable(elem_params):
-        return pair_sweep_plain
-    return pair_sweep
+    _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
+                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+                pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+                max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
+                force, torque, stats, n_owned, with_tangential, with_rolling,
+                np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
+                np.zeros((PAIR_SCRATCH_ROWS, 3)))
 
 
 @kernel
-def _pair_sweep_general(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                        body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                        elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-                        pair_e_star, pair_interaction, history_floats, history_ints,
-                        tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
-                        clip_attraction, force, torque, stats, n_owned, with_tangential,
-                        with_rolling, work, system, morph, scratch):
-    # the settings and workspaces as tuples: an inlined call takes at most 30 arguments
-    # (Python passes more as *args, which Numba cannot inline)
-    _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, pair_e_star,
-                pair_interaction, history_floats, history_ints, force, torque, stats,
-                (use_gap, tolerance, max_iterations, morph_steps, distance_min_blockiness,
-                 dt, clip_attraction, n_owned, with_tangential, with_rolling),
-                (work, system, morph, scratch), False)
-
-
-@kernel
-def _pair_sweep_plain(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                      body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                      elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-                      pair_e_star, pair_interaction, history_floats, history_ints,
-                      tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
-                      clip_attraction, force, torque, stats, n_owned, with_tangential,
-                      with_rolling, work, system, morph, scratch):
-    # the settings and workspaces as tuples: an inlined call takes at most 30 arguments
-    # (Python passes more as *args, which Numba cannot inline)
-    _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, pair_e_star,
-                pair_interaction, history_floats, history_ints, force, torque, stats,
-                (use_gap, tolerance, max_iterations, morph_steps, distance_min_blockiness,
-                 dt, clip_attraction, n_owned, with_tangential, with_rolling),
-                (work, system, morph, scratch), True)
-
-
-@kernel(inline="always")
 def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, pair_e_star,
-                pair_interaction, history_floats, history_ints, force, torque, stats,
-                settings, workspaces, all_plain):
-    """pair_sweep's loop, without reference counting (pardem.jit). settings: (use_gap,
-    tolerance, max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-    n_owned, with_tangential, with_rolling) as pair_sweep takes them; workspaces: (work,
-    system, morph) the narrow-phase workspaces and scratch (PAIR_SCRATCH_ROWS, 3), one
-    pair's poses and vectors. all_plain (a constant): every element is plain, so the
-    solve takes the plain path without the per-pair test and the general solver is never
-    compiled."""
-    (use_gap, tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
-     clip_attraction, n_owned, with_tangential, with_rolling) = settings
-    work, system, morph, scratch = workspaces
+                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+                pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+                max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
+                force, torque, stats, n_owned, with_tangential, with_rolling,
+                work, system, morph, scratch):
+    """pair_sweep's loop, without reference counting (pardem.jit); work, system, morph:
+    the narrow-phase workspaces, scratch (PAIR_SCRATCH_ROWS, 3): one pair's poses and
+    vectors."""
     rot_i = scratch[0:3]
     rot_j = scratch[3:6]
     origin_i = scratch[6]
@@ -284,18 +211,11 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                     midway[d] = (position[bi, d] + body_rot_i[d, 0] * history_floats[k, 3]
                                  + body_rot_i[d, 1] * history_floats[k, 4]
                                  + body_rot_i[d, 2] * history_floats[k, 5])
-            if all_plain:
-                overlap, status, iterations, lam = solve_plain_element_pair(
-                    elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
-                    elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
-                    midway, history_floats[k, LAMBDA], warm, tolerance, max_iterations,
-                    morph_steps, distance_min_blockiness, normal, point, work, system, morph)
-            else:
-                overlap, status, iterations, lam = solve_element_pair(
-                    elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
-                    elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
-                    midway, history_floats[k, LAMBDA], warm, tolerance, max_iterations,
-                    morph_steps, distance_min_blockiness, normal, point, work, system, morph)
+            overlap, status, iterations, lam = solve_element_pair(
+                elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
+                elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
+                midway, history_floats[k, LAMBDA], warm, tolerance, max_iterations, morph_steps,
+                distance_min_blockiness, normal, point, work, system, morph)
             stats[STAT_SOLVES] += once
             stats[STAT_ITERATIONS] += once * iterations
             if status != STATUS_CONVERGED and status != STATUS_RETRY_CONVERGED:
