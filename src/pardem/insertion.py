@@ -19,7 +19,7 @@ from numba import njit
 
 from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
                                    STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
-                                   solve_element_pair)
+                                   all_spheres, pose_element, solve_element_pair)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.shapes.quaternion import quat_to_matrix
 
@@ -74,6 +74,25 @@ def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_qua
 
 
 @njit(cache=True)
+def _spheres_overlap(pi, qi, pj, qj, ei, ej, elem_offset, elem_quat, elem_params, gap,
+                     mats, vecs):
+    """_elements_overlap for two sphere elements, in closed form (no Newton solver)."""
+    body_rot, elem_rot, rot = mats[0], mats[1], mats[2]
+    origin_i, origin_j = vecs[0], vecs[1]
+    quat_to_matrix(qi, body_rot)
+    quat_to_matrix(elem_quat[ei], elem_rot)
+    pose_element(body_rot, pi, elem_rot, elem_offset[ei], rot, origin_i)
+    quat_to_matrix(qj, body_rot)
+    quat_to_matrix(elem_quat[ej], elem_rot)
+    pose_element(body_rot, pj, elem_rot, elem_offset[ej], rot, origin_j)
+    distance2 = 0.0
+    for d in range(3):
+        distance2 += (origin_j[d] - origin_i[d]) * (origin_j[d] - origin_i[d])
+    # as the general test decides it (sphere_contact's overlap against -gap)
+    return elem_params[ei, 0] + elem_params[ej, 0] - np.sqrt(distance2) > -gap
+
+
+@njit(cache=True)
 def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                      placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
                      elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo,
@@ -84,6 +103,36 @@ def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_positi
     accepted ones; cell_head / next_in_cell are a linked-list cell grid over them.
     Returns (n_placed after, candidates consumed).
     """
+    return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
+                             placed_quat, placed_shape, n_placed, bound_radius,
+                             shape_elem_start, elem_params, elem_offset, elem_quat,
+                             elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
+                             grid_dims, cell_head, next_in_cell, False)
+
+
+@njit(cache=True)
+def place_sphere_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
+                            placed_quat, placed_shape, n_placed, bound_radius,
+                            shape_elem_start, elem_params, elem_offset, elem_quat,
+                            elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
+                            grid_dims, cell_head, next_in_cell):
+    """place_candidates when every element is a sphere: the overlap test in closed form,
+    so no Newton solver is compiled (forces.sweep.select_pair_sweep does the same)."""
+    return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
+                             placed_quat, placed_shape, n_placed, bound_radius,
+                             shape_elem_start, elem_params, elem_offset, elem_quat,
+                             elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
+                             grid_dims, cell_head, next_in_cell, True)
+
+
+@njit(inline="always")
+def _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
+                      placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
+                      elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo,
+                      elem_box_hi, grid_lo, cell_edge, grid_dims, cell_head, next_in_cell,
+                      spheres):
+    """The placement loop; spheres (a constant) picks the overlap test, and Numba
+    compiles only that one."""
     work = np.zeros((WORK_ROWS, 3))
     system = np.zeros((4, 5))
     morph = np.zeros((2, 8))
@@ -122,12 +171,18 @@ def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_positi
                                 for eb in range(shape_elem_start[s_b], shape_elem_start[s_b + 1]):
                                     gap = INSERT_GAP * min(elem_equal_radius[ea],
                                                            elem_equal_radius[eb])
-                                    if _elements_overlap(cand_position[c], cand_quat[c],
-                                                         placed_position[b], placed_quat[b],
-                                                         ea, eb, elem_params, elem_offset,
-                                                         elem_quat, elem_equal_radius,
-                                                         elem_box_lo, elem_box_hi, gap, work,
-                                                         system, morph, mats, vecs):
+                                    if spheres:
+                                        overlapping = _spheres_overlap(
+                                            cand_position[c], cand_quat[c], placed_position[b],
+                                            placed_quat[b], ea, eb, elem_offset, elem_quat,
+                                            elem_params, gap, mats, vecs)
+                                    else:
+                                        overlapping = _elements_overlap(
+                                            cand_position[c], cand_quat[c], placed_position[b],
+                                            placed_quat[b], ea, eb, elem_params, elem_offset,
+                                            elem_quat, elem_equal_radius, elem_box_lo,
+                                            elem_box_hi, gap, work, system, morph, mats, vecs)
+                                    if overlapping:
                                         clear = False
                                         break
                                 if not clear:
@@ -197,6 +252,7 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
         next_in_cell[row] = cell_head[flat]
         cell_head[flat] = row
 
+    place = place_sphere_candidates if all_spheres(table.elem_params) else place_candidates
     n_placed = n_fixed
     for index, (shape, count, lo, hi, seed) in enumerate(insertions):
         rng = np.random.default_rng(seed)
@@ -208,7 +264,7 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
             position = lo + (hi - lo) * rng.random((BATCH, 3))
             quat = random_unit_quaternions(rng, BATCH)
             shapes = np.full(BATCH, shape, dtype=np.int64)
-            n_placed, used = place_candidates(
+            n_placed, used = place(
                 position, quat, shapes, wanted_end - n_placed, placed_position, placed_quat,
                 placed_shape, n_placed, bound, table.shape_elem_start, table.elem_params,
                 table.elem_offset, table.elem_quat, table.elem_equal_radius,

@@ -30,7 +30,7 @@ from pardem.forces.effective import effective_modulus, slip_ratio
 from pardem.forces.normal import CLIP_NORMAL_FORCE
 from pardem.forces.sweep import (STAT_CONTACTS, STAT_ELASTIC_ENERGY, STAT_FAILURES,
                                  STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO, STAT_SOLVES,
-                                 STAT_WORST_I, STAT_WORST_J, new_stats, pair_sweep,
+                                 STAT_WORST_I, STAT_WORST_J, new_stats, select_pair_sweep,
                                  wall_sweep)
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
@@ -177,6 +177,8 @@ class Simulation:
         self.shape_names = scene.shape_names
         self.table = ShapeTable.from_shapes([spec.shape for spec in scene.shapes.values()])
         self.elements = PrincipalElementTable.from_table(self.table)
+        # a scene of spheres never compiles the Newton solvers (forces.sweep)
+        self._pair_sweep = select_pair_sweep(self.elements.elem_params)
         self._set_up_materials()
         self._set_up_walls()
         self.step_index = 0
@@ -368,7 +370,7 @@ class Simulation:
         e = self.elements
         pair_stats = self._pair_stats
         pair_stats[:] = new_stats()
-        pair_sweep(self.pairs, b.position, self._body_rot, v, w,
+        self._pair_sweep(self.pairs, b.position, self._body_rot, v, w,
                          b.mass, b.material, e.elem_params, e.elem_offset, e.elem_rot,
                          e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, e.elem_reach,
                          e.elem_centred_sphere, self.separation_budget, self.pair_e_star,

@@ -106,3 +106,43 @@ def test_skipping_the_box_test_for_touching_pairs_gives_the_same_forces():
     assert sim.stats.contacts == skipped[2]
     np.testing.assert_allclose(sim.bodies.force, skipped[0], rtol=0, atol=1e-12 * np.abs(skipped[0]).max())
     np.testing.assert_allclose(sim.bodies.torque, skipped[1], rtol=0, atol=1e-12 * np.abs(skipped[1]).max())
+
+
+CLUMPS = SETTLING.replace('''[shapes.grain]
+kind = "superquadric"
+semi_axes = [1.0, 1.0, 1.5]
+blockiness = [4.0, 4.0]''', '''[shapes.grain]
+kind = "multi-superquadric"
+elements = [
+  { semi_axes = [1.0, 1.0, 1.0], blockiness = [2.0, 2.0], offset = [-0.7, 0.0, 0.0] },
+  { semi_axes = [0.8, 0.8, 0.8], blockiness = [2.0, 2.0], offset = [0.7, 0.0, 0.0] },
+]''').replace("count = 60", "count = 30")
+
+
+def test_a_sphere_scene_takes_the_closed_form_kernels_with_the_general_kernels_results(monkeypatch):
+    """Two-sphere clumps: every element a sphere, none at its body's centre. The scene
+    runs pair_sweep_spheres and place_sphere_candidates (no Newton solver compiled); they
+    insert the same bodies and give the same forces, bit for bit, as the general kernels,
+    which reach the same closed form through the solver's sphere branch."""
+    import pardem.insertion
+    from pardem.contact.history import TANGENTIAL
+    from pardem.forces.sweep import pair_sweep, pair_sweep_spheres, select_pair_sweep
+
+    sim = Simulation(parse_scene(CLUMPS))
+    assert select_pair_sweep(sim.elements.elem_params) is pair_sweep_spheres
+    assert select_pair_sweep(Simulation(parse_scene(SETTLING)).elements.elem_params) is pair_sweep
+    assert not sim.elements.elem_centred_sphere.any()
+    with monkeypatch.context() as patch:
+        patch.setattr(pardem.insertion, "all_spheres", lambda params: False)
+        general = Simulation(parse_scene(CLUMPS))
+    np.testing.assert_array_equal(general.bodies.position, sim.bodies.position)
+    np.testing.assert_array_equal(general.bodies.quaternion, sim.bodies.quaternion)
+    general._pair_sweep = pair_sweep
+    for _ in range(12):
+        sim.step(1000)
+        general.step(1000)
+        np.testing.assert_array_equal(sim.bodies.position, general.bodies.position)
+    assert sim.stats.contacts > 8 and sim.stats.contacts == general.stats.contacts
+    np.testing.assert_array_equal(sim.bodies.force, general.bodies.force)
+    np.testing.assert_array_equal(sim.pair_history.floats[:, TANGENTIAL],
+                                  general.pair_history.floats[:, TANGENTIAL])

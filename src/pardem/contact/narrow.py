@@ -841,6 +841,13 @@ def is_sphere(params):
     return True
 
 
+def all_spheres(elem_params: np.ndarray) -> bool:
+    """is_sphere for every row of an element table (numpy, for choosing a scene's
+    kernels in Python)."""
+    p = np.asarray(elem_params).reshape(-1, 8)
+    return bool(np.all((p[:, 6] == 2.0) & (p[:, 7] == 2.0) & np.all(p[:, 1:6] == p[:, :1], axis=1)))
+
+
 @kernel(inline="always")
 def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
     """Contact of one element pair in world coordinates (solve_element_pair_on), on the

@@ -11,7 +11,8 @@ Bodies are posed by their PRINCIPAL quaternion (dynamics.integrator); the elemen
 passed here is expressed in the principal frame (simulation.principal_element_table).
 
 Specialisation: `pair_sweep` and `wall_sweep` take the scene's flags (friction, rolling)
-and skip the terms a scene does not use. Two spheres centred on their bodies skip the
+and skip the terms a scene does not use. A scene of spheres runs `pair_sweep_spheres`,
+which compiles no Newton solver (`select_pair_sweep`). Two spheres centred on their bodies skip the
 rotations, the box test and the Newton solve (closed form).
 
 Each sweep is a thin allocating wrapper around a `pardem.jit.kernel` loop: the loop runs
@@ -22,8 +23,8 @@ from numba import njit
 
 from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
-                                   pose_element, solve_element_pair, sphere_contact,
-                                   to_own_frame)
+                                   all_spheres, pose_element, solve_element_pair,
+                                   sphere_contact, to_own_frame)
 from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
 from pardem.contact.walls import element_wall_contact, sphere_wall_contact
 from pardem.forces.pair import _pair_force
@@ -238,6 +239,107 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                     elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
                     normal[0], normal[1], normal[2], own))
                 continue
+        history_ints[k, TOUCHING] = 1
+        r_i = elem_equal_radius[ei]
+        r_j = elem_equal_radius[ej]
+        e_star = pair_e_star[body_material[bi], body_material[bj]]
+        effective[0] = e_star
+        effective[1] = r_i * r_j / (r_i + r_j)
+        effective[2] = body_mass[bi] * body_mass[bj] / (body_mass[bi] + body_mass[bj])
+        f_n, f_elastic = _pair_force(
+            overlap, normal, point, position[bi], velocity[bi], angular_velocity[bi],
+            position[bj], velocity[bj], angular_velocity[bj], effective,
+            pair_interaction[body_material[bi], body_material[bj]], history_floats[k], dt,
+            clip_attraction, force_i, torque_i, torque_j, with_tangential, with_rolling)
+        for d in range(3):
+            force[bi, d] += force_i[d]
+            force[bj, d] -= force_i[d]
+            torque[bi, d] += torque_i[d]
+            torque[bj, d] += torque_j[d]
+        stats[STAT_CONTACTS] += once
+        ratio = overlap / min(r_i, r_j)
+        if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
+            stats[STAT_MAX_OVERLAP_RATIO] = ratio
+            stats[STAT_WORST_I] = bi
+            stats[STAT_WORST_J] = bj
+        stats[STAT_ELASTIC_ENERGY] += once * 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
+
+
+SPHERE_SCRATCH_ROWS = 11
+
+
+@njit(cache=True)
+def pair_sweep_spheres(pairs, position, body_rot, velocity, angular_velocity, body_mass,
+                       body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                       elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
+                       pair_e_star, pair_interaction, history_floats, history_ints,
+                       tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
+                       clip_attraction, force, torque, stats, n_owned, with_tangential,
+                       with_rolling):
+    """pair_sweep for a scene whose elements are all spheres (clumps of spheres
+    included): every pair in closed form, so no Newton solver, box test or support
+    function is compiled (select_pair_sweep). Same arguments as pair_sweep; the solver
+    settings and the box arrays are unused. The same forces as pair_sweep, bit for bit
+    (tests/forces/test_sweep.py)."""
+    _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
+                       body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                       elem_reach, elem_centred_sphere, use_gap, pair_e_star,
+                       pair_interaction, history_floats, history_ints, dt, clip_attraction,
+                       force, torque, stats, n_owned, with_tangential, with_rolling,
+                       np.zeros((SPHERE_SCRATCH_ROWS, 3)))
+
+
+def select_pair_sweep(elem_params: np.ndarray):
+    """The pair sweep for a scene's element table: pair_sweep_spheres when every element
+    is a sphere, else pair_sweep (which compiles the Newton solvers)."""
+    return pair_sweep_spheres if all_spheres(elem_params) else pair_sweep
+
+
+@kernel
+def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
+                       body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                       elem_reach, elem_centred_sphere, use_gap, pair_e_star,
+                       pair_interaction, history_floats, history_ints, dt, clip_attraction,
+                       force, torque, stats, n_owned, with_tangential, with_rolling, scratch):
+    """pair_sweep_spheres' loop: _pair_sweep's budget skip and contact laws (the same
+    lines), with the closed-form sphere contact in place of the screens and the solve.
+    A sphere off its body's centre is posed as _pair_sweep poses it (pose_element), so
+    the contact is the same to the bit; an apart pair's budget is its exact gap."""
+    rot_i = scratch[0:3]
+    origin_i = scratch[3]
+    origin_j = scratch[4]
+    normal = scratch[5]
+    point = scratch[6]
+    effective = scratch[7]
+    force_i = scratch[8]
+    torque_i = scratch[9]
+    torque_j = scratch[10]
+    for k in range(pairs.shape[0]):
+        bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
+        once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
+        if use_gap and history_floats[k, GAP] > 0.0:
+            history_floats[k, GAP] -= GAP_SAFETY * dt * _closing_speed_bound(
+                velocity, angular_velocity, bi, bj, elem_reach[ei], elem_reach[ej])
+            if history_floats[k, GAP] > 0.0:
+                stats[STAT_SKIPPED] += once
+                continue
+            history_floats[k, GAP] = 0.0
+        if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
+            overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
+                                     elem_params[ej, 0], normal, point)
+        else:
+            pose_element(body_rot[bi], position[bi], elem_rot[ei], elem_offset[ei], rot_i,
+                         origin_i)
+            pose_element(body_rot[bj], position[bj], elem_rot[ej], elem_offset[ej], rot_i,
+                         origin_j)
+            overlap = sphere_contact(origin_i, elem_params[ei, 0], origin_j,
+                                     elem_params[ej, 0], normal, point)
+            stats[STAT_SOLVES] += once  # the closed form in place of a solve
+        if overlap <= 0.0:
+            history_ints[k, TOUCHING] = 0
+            _clear_tangential(history_floats, k)
+            history_floats[k, GAP] = -overlap
+            continue
         history_ints[k, TOUCHING] = 1
         r_i = elem_equal_radius[ei]
         r_j = elem_equal_radius[ej]
