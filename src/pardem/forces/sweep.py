@@ -102,6 +102,40 @@ def _clear_tangential(history_floats, k):
     history_floats[k, 2] = 0.0
 
 
+@kernel(inline="always")
+def _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, velocity,
+                        angular_velocity, body_mass, body_material, elem_equal_radius,
+                        pair_e_star, pair_interaction, history_floats, dt, clip_attraction,
+                        force, torque, stats, once, with_tangential, with_rolling, effective,
+                        force_i, torque_i, torque_j):
+    """The contact laws of touching element pair k (row k of the history), accumulated
+    into both bodies' force and torque, and its counters (weight `once`): shared by the
+    sweeps. effective, force_i, torque_i, torque_j: scratch rows."""
+    r_i = elem_equal_radius[ei]
+    r_j = elem_equal_radius[ej]
+    e_star = pair_e_star[body_material[bi], body_material[bj]]
+    effective[0] = e_star
+    effective[1] = r_i * r_j / (r_i + r_j)
+    effective[2] = body_mass[bi] * body_mass[bj] / (body_mass[bi] + body_mass[bj])
+    f_n, f_elastic = _pair_force(
+        overlap, normal, point, position[bi], velocity[bi], angular_velocity[bi],
+        position[bj], velocity[bj], angular_velocity[bj], effective,
+        pair_interaction[body_material[bi], body_material[bj]], history_floats[k], dt,
+        clip_attraction, force_i, torque_i, torque_j, with_tangential, with_rolling)
+    for d in range(3):
+        force[bi, d] += force_i[d]
+        force[bj, d] -= force_i[d]
+        torque[bi, d] += torque_i[d]
+        torque[bj, d] += torque_j[d]
+    stats[STAT_CONTACTS] += once
+    ratio = overlap / min(r_i, r_j)
+    if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
+        stats[STAT_MAX_OVERLAP_RATIO] = ratio
+        stats[STAT_WORST_I] = bi
+        stats[STAT_WORST_J] = bj
+    stats[STAT_ELASTIC_ENERGY] += once * 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
+
+
 PAIR_SCRATCH_ROWS = 21
 
 
@@ -240,29 +274,11 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                     normal[0], normal[1], normal[2], own))
                 continue
         history_ints[k, TOUCHING] = 1
-        r_i = elem_equal_radius[ei]
-        r_j = elem_equal_radius[ej]
-        e_star = pair_e_star[body_material[bi], body_material[bj]]
-        effective[0] = e_star
-        effective[1] = r_i * r_j / (r_i + r_j)
-        effective[2] = body_mass[bi] * body_mass[bj] / (body_mass[bi] + body_mass[bj])
-        f_n, f_elastic = _pair_force(
-            overlap, normal, point, position[bi], velocity[bi], angular_velocity[bi],
-            position[bj], velocity[bj], angular_velocity[bj], effective,
-            pair_interaction[body_material[bi], body_material[bj]], history_floats[k], dt,
-            clip_attraction, force_i, torque_i, torque_j, with_tangential, with_rolling)
-        for d in range(3):
-            force[bi, d] += force_i[d]
-            force[bj, d] -= force_i[d]
-            torque[bi, d] += torque_i[d]
-            torque[bj, d] += torque_j[d]
-        stats[STAT_CONTACTS] += once
-        ratio = overlap / min(r_i, r_j)
-        if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
-            stats[STAT_MAX_OVERLAP_RATIO] = ratio
-            stats[STAT_WORST_I] = bi
-            stats[STAT_WORST_J] = bj
-        stats[STAT_ELASTIC_ENERGY] += once * 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
+        _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, velocity,
+                            angular_velocity, body_mass, body_material, elem_equal_radius,
+                            pair_e_star, pair_interaction, history_floats, dt,
+                            clip_attraction, force, torque, stats, once, with_tangential,
+                            with_rolling, effective, force_i, torque_i, torque_j)
 
 
 SPHERE_SCRATCH_ROWS = 11
@@ -301,8 +317,9 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
                        elem_reach, elem_centred_sphere, use_gap, pair_e_star,
                        pair_interaction, history_floats, history_ints, dt, clip_attraction,
                        force, torque, stats, n_owned, with_tangential, with_rolling, scratch):
-    """pair_sweep_spheres' loop: _pair_sweep's budget skip and contact laws (the same
-    lines), with the closed-form sphere contact in place of the screens and the solve.
+    """pair_sweep_spheres' loop: _pair_sweep's budget skip and contact laws
+    (_apply_contact_laws), with the closed-form sphere contact in place of the screens
+    and the solve.
     A sphere off its body's centre is posed as _pair_sweep poses it (pose_element), so
     the contact is the same to the bit; an apart pair's budget is its exact gap."""
     rot_i = scratch[0:3]
@@ -341,29 +358,11 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
             history_floats[k, GAP] = -overlap
             continue
         history_ints[k, TOUCHING] = 1
-        r_i = elem_equal_radius[ei]
-        r_j = elem_equal_radius[ej]
-        e_star = pair_e_star[body_material[bi], body_material[bj]]
-        effective[0] = e_star
-        effective[1] = r_i * r_j / (r_i + r_j)
-        effective[2] = body_mass[bi] * body_mass[bj] / (body_mass[bi] + body_mass[bj])
-        f_n, f_elastic = _pair_force(
-            overlap, normal, point, position[bi], velocity[bi], angular_velocity[bi],
-            position[bj], velocity[bj], angular_velocity[bj], effective,
-            pair_interaction[body_material[bi], body_material[bj]], history_floats[k], dt,
-            clip_attraction, force_i, torque_i, torque_j, with_tangential, with_rolling)
-        for d in range(3):
-            force[bi, d] += force_i[d]
-            force[bj, d] -= force_i[d]
-            torque[bi, d] += torque_i[d]
-            torque[bj, d] += torque_j[d]
-        stats[STAT_CONTACTS] += once
-        ratio = overlap / min(r_i, r_j)
-        if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
-            stats[STAT_MAX_OVERLAP_RATIO] = ratio
-            stats[STAT_WORST_I] = bi
-            stats[STAT_WORST_J] = bj
-        stats[STAT_ELASTIC_ENERGY] += once * 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
+        _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, velocity,
+                            angular_velocity, body_mass, body_material, elem_equal_radius,
+                            pair_e_star, pair_interaction, history_floats, dt,
+                            clip_attraction, force, torque, stats, once, with_tangential,
+                            with_rolling, effective, force_i, torque_i, torque_j)
 
 
 WALL_SCRATCH_ROWS = 12
