@@ -103,6 +103,22 @@ def _clear_tangential(history_floats, k):
 
 
 @kernel(inline="always")
+def _still_apart(history_floats, k, velocity, angular_velocity, bi, bj, reach_i, reach_j,
+                 dt):
+    """Spend pair k's separation budget (history GAP, a proven lower bound of its gap)
+    on this step's fastest possible approach; True while some is left, i.e. the pair is
+    still provably apart. An exhausted budget is reset to 0."""
+    if history_floats[k, GAP] <= 0.0:
+        return False
+    history_floats[k, GAP] -= GAP_SAFETY * dt * _closing_speed_bound(
+        velocity, angular_velocity, bi, bj, reach_i, reach_j)
+    if history_floats[k, GAP] > 0.0:
+        return True
+    history_floats[k, GAP] = 0.0
+    return False
+
+
+@kernel(inline="always")
 def _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, velocity,
                         angular_velocity, body_mass, body_material, elem_equal_radius,
                         pair_e_star, pair_interaction, history_floats, dt, clip_attraction,
@@ -192,14 +208,10 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
-        if use_gap and history_floats[k, GAP] > 0.0:
-            # still provably apart: no geometry this step (an exact skip, not a guess)
-            history_floats[k, GAP] -= GAP_SAFETY * dt * _closing_speed_bound(
-                velocity, angular_velocity, bi, bj, elem_reach[ei], elem_reach[ej])
-            if history_floats[k, GAP] > 0.0:
-                stats[STAT_SKIPPED] += once
-                continue
-            history_floats[k, GAP] = 0.0
+        if use_gap and _still_apart(history_floats, k, velocity, angular_velocity, bi, bj,
+                                    elem_reach[ei], elem_reach[ej], dt):
+            stats[STAT_SKIPPED] += once  # no geometry this step: an exact skip, not a guess
+            continue
         if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
             # two spheres at their bodies' centres: the exact contact in closed form, no
             # rotation, box test or Newton solve; when apart the gap itself is the budget
@@ -334,13 +346,10 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
-        if use_gap and history_floats[k, GAP] > 0.0:
-            history_floats[k, GAP] -= GAP_SAFETY * dt * _closing_speed_bound(
-                velocity, angular_velocity, bi, bj, elem_reach[ei], elem_reach[ej])
-            if history_floats[k, GAP] > 0.0:
-                stats[STAT_SKIPPED] += once
-                continue
-            history_floats[k, GAP] = 0.0
+        if use_gap and _still_apart(history_floats, k, velocity, angular_velocity, bi, bj,
+                                    elem_reach[ei], elem_reach[ej], dt):
+            stats[STAT_SKIPPED] += once  # no geometry this step: an exact skip, not a guess
+            continue
         if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
             overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
                                      elem_params[ej, 0], normal, point)
