@@ -253,6 +253,10 @@ class GhostPlan:
     send_buffer: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
     recv_buffer: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
     full_row_bytes: int = 0
+    # refresh_ghosts' Alltoallv message specs, made on its first call (the buffers and
+    # counts are fixed for the plan's life)
+    refresh_messages: tuple | None = None
+    refresh_widths: tuple[int, ...] = ()
 
     @property
     def n_ghost(self) -> int:
@@ -322,6 +326,7 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
     total_width = int(plan.refresh_columns[-1])
     plan.send_buffer = np.empty((plan.send_rows.size, total_width))
     plan.recv_buffer = np.empty((plan.n_ghost, total_width))
+    plan.refresh_messages = None  # new buffers: refresh_ghosts makes its specs again
     plan.full_row_bytes = row_bytes
     return with_ghosts
 
@@ -339,21 +344,23 @@ def _gather_columns(source: np.ndarray, rows: np.ndarray, out: np.ndarray,
 def refresh_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray]) -> None:
     """Overwrite the ghost rows of plan.refresh_names in place with the owners' current
     values: one Alltoallv of the packed float64 block, into buffers made once per plan."""
+    if plan.refresh_messages is None:
+        width = plan.send_buffer.shape[1]
+        send_counts = plan.send_counts * width
+        recv_counts = plan.recv_counts * width
+        plan.refresh_messages = (
+            [plan.send_buffer, (send_counts.tolist(), _displacements(send_counts).tolist()),
+             MPI.DOUBLE],
+            [plan.recv_buffer, (recv_counts.tolist(), _displacements(recv_counts).tolist()),
+             MPI.DOUBLE])
+        plan.refresh_widths = tuple(int(w) for w in np.diff(plan.refresh_columns))
     n_total = plan.n_owned + plan.n_ghost
-    widths = np.diff(plan.refresh_columns)
+    columns = plan.refresh_columns
     for k, name in enumerate(plan.refresh_names):
-        source = arrays[name].reshape(n_total, int(widths[k]))
-        _gather_columns(source, plan.send_rows, plan.send_buffer, int(plan.refresh_columns[k]))
-    width = plan.send_buffer.shape[1]
-    send_counts = plan.send_counts * width
-    recv_counts = plan.recv_counts * width
-    plan.comm.Alltoallv(
-        [plan.send_buffer, (send_counts.tolist(), _displacements(send_counts).tolist()),
-         MPI.DOUBLE],
-        [plan.recv_buffer, (recv_counts.tolist(), _displacements(recv_counts).tolist()),
-         MPI.DOUBLE])
+        source = arrays[name].reshape(n_total, plan.refresh_widths[k])
+        _gather_columns(source, plan.send_rows, plan.send_buffer, int(columns[k]))
+    plan.comm.Alltoallv(*plan.refresh_messages)
     for k, name in enumerate(plan.refresh_names):
-        lo, hi = plan.refresh_columns[k], plan.refresh_columns[k + 1]
         target = arrays[name].view()
-        target.shape = (n_total, int(widths[k]))  # raises rather than write into a copy
-        target[plan.n_owned:] = plan.recv_buffer[:, lo:hi]
+        target.shape = (n_total, plan.refresh_widths[k])  # raises rather than write into a copy
+        target[plan.n_owned:] = plan.recv_buffer[:, columns[k]:columns[k + 1]]
