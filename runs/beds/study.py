@@ -441,6 +441,10 @@ def write_report(summaries: list[BedSummary], docs: Path, label: str, overrides:
             "rounded-cube", by_name["rounded-cube"].statistic("bulk_fraction"), "asymmetric-block",
             by_name["asymmetric-block"].statistic("bulk_fraction"),
             "asymmetric-block denser than rounded-cube"))
+    if "egg" in by_name and "ellipsoid" in by_name:
+        pair += ("\n- Like for like at n = 2 (an egg against the ellipsoid of the same length): " + compare(
+            "ellipsoid", by_name["ellipsoid"].statistic("bulk_fraction"), "egg",
+            by_name["egg"].statistic("bulk_fraction"), "egg denser than ellipsoid"))
     not_rest = [f"{run.bed} seed {run.seed} (E_k = {run.relative_kinetic:.2g} m g d_eq at t = "
                 f"{run.simulated_time:.2f} s)" for summary in summaries for run in summary.runs if not run.at_rest]
     rolling = sorted({summary.rolling_friction for summary in summaries})
