@@ -3,9 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pardem.analysis.bed import bed_from_output, kinetic_energies
+from pardem.analysis.bed import relative_kinetic_history
 from pardem.io.checkpoint import checkpoint_path_for, read_checkpoint
-from pardem.io.reader import open_output
 from pardem.scene import parse_scene
 from pardem.simulation import run
 
@@ -36,26 +35,12 @@ box = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.03]]
 """
 
 
-def _relative_kinetic(path) -> tuple[np.ndarray, np.ndarray]:
-    """(times, kinetic energy per body / m g d_eq) of every frame, from the output alone."""
-    times, relative = [], []
-    with open_output(path) as out:
-        for step in out.frames:
-            bed = bed_from_output(out, step)
-            translational, rotational = kinetic_energies(bed)
-            scale = float(np.mean(bed.mass[bed.shape_index])) * bed.gravity * 2.0 * float(
-                np.mean(bed.equal_radius()))
-            times.append(float(out.frame_attrs(step)["time"]))
-            relative.append(float(np.mean(translational + rotational)) / scale)
-    return np.array(times), np.array(relative)
-
-
 def test_a_run_stops_at_the_first_frame_that_completes_the_rest_criterion(tmp_path):
     threshold, hold = 1e-6, 0.02
     scene = parse_scene(DROP.format(threshold=threshold), str(tmp_path / "drop.toml"))
     out = tmp_path / "drop.h5"
     sim = run(scene, str(out))
-    times, relative = _relative_kinetic(out)
+    times, relative = relative_kinetic_history(out)  # from the output alone
     assert times[-1] < 0.9 * scene.simulation.t_end  # it did stop early
     assert sim.time == times[-1]
     below = relative < threshold

@@ -209,27 +209,14 @@ def run_pardem(scene_file: Path, output: Path, ranks: int, restart: Path | None)
     return wall
 
 
-def frame_kinetic_history(output: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(times, kinetic energy per particle / m g d_eq) of every frame of one output."""
-    from pardem.analysis.bed import bed_from_output, kinetic_energies
-    from pardem.io.reader import open_output
-
-    times, relative = [], []
-    with open_output(output) as out:
-        for step in out.frames:
-            bed = bed_from_output(out, step)
-            translational, rotational = kinetic_energies(bed)
-            scale = float(np.mean(bed.mass[bed.shape_index])) * bed.gravity * 2.0 * float(np.mean(bed.equal_radius()))
-            times.append(float(out.frame_attrs(step)["time"]))
-            relative.append(float(np.mean(translational + rotational)) / scale)
-    return np.array(times), np.array(relative)
-
-
 def held_at_rest(times: np.ndarray, relative: np.ndarray, criterion: RestCriterion) -> bool:
-    if len(times) == 0 or times[-1] - times[0] < criterion.hold - 1e-12:
-        return False  # the output does not span the holding time
-    recent = times >= times[-1] - criterion.hold - 1e-12
-    return bool(np.all(relative[recent] < criterion.threshold))
+    """The criterion at the last frame, by the rule the runs stop on (pardem.analysis.rest)."""
+    from pardem.analysis.rest import RestMonitor
+
+    monitor = RestMonitor(criterion.threshold, criterion.hold)
+    for t, value in zip(times, relative):
+        monitor.update(float(t), float(value))
+    return len(times) > 0 and monitor.at_rest(float(times[-1]))
 
 
 def run_bed(scene_path: Path, seed: int, overrides: Overrides, criterion: RestCriterion, ranks: int,
@@ -237,7 +224,7 @@ def run_bed(scene_path: Path, seed: int, overrides: Overrides, criterion: RestCr
     """One bed and seed: run, extend until at rest (or give up), analyse the last frame.
     reuse: take a finished run recorded in `work` (its <bed>-seed<seed>.json) instead of
     running it again."""
-    from pardem.analysis.bed import analyze_bed, bed_from_output
+    from pardem.analysis.bed import analyze_bed, bed_from_output, relative_kinetic_history
     from pardem.io.checkpoint import checkpoint_path_for
     from pardem.io.reader import open_output
 
@@ -257,12 +244,12 @@ def run_bed(scene_path: Path, seed: int, overrides: Overrides, criterion: RestCr
     if reuse and record.exists():
         done = json.loads(record.read_text())
         output, wall = work / done["output"], float(done["wall_time"])
-        times, relative = frame_kinetic_history(output)
+        times, relative = relative_kinetic_history(output)
     else:
         scene_file.write_text(toml_document(document))
         output = work / f"{bed}-seed{seed}.h5"
         wall = run_pardem(scene_file, output, ranks, restart=None)
-        times, relative = frame_kinetic_history(output)
+        times, relative = relative_kinetic_history(output)
         extensions = 0
         while not held_at_rest(times, relative, criterion) and extensions < criterion.max_extensions:
             extensions += 1
@@ -272,7 +259,7 @@ def run_bed(scene_path: Path, seed: int, overrides: Overrides, criterion: RestCr
             restart = checkpoint_path_for(str(output))
             output = work / f"{bed}-seed{seed}-ext{extensions}.h5"
             wall += run_pardem(scene_file, output, ranks, restart=Path(restart))
-            times, relative = frame_kinetic_history(output)
+            times, relative = relative_kinetic_history(output)
         record.write_text(json.dumps({"output": output.name, "wall_time": wall}))
     result = RunResult(bed, seed, held_at_rest(times, relative, criterion), float(times[-1]), wall,
                        float(relative[-1]), output)

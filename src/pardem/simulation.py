@@ -611,10 +611,12 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
                         and comm.rank == 0)
     cost_at_frame = sim.timings["forces"]
     imbalance = 1.0
-    rest = _rest_monitor(sim, scene)
+    settings = scene.simulation
+    rest = (RestMonitor(settings.stop_at_rest, settings.rest_hold)
+            if settings.stop_at_rest > 0.0 else None)
     stopped_at_rest = False
     if rest is not None:
-        rest_scale = _rest_energy_scale(sim) * n_bodies
+        rest_scale = _rest_energy_scale(sim, n_bodies) * n_bodies
         say(f"pardem: stops early once at rest: kinetic energy per body below "
             f"{rest.threshold:g} m g d_eq at every frame for {rest.hold:g} s")
 
@@ -688,21 +690,13 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
     return sim
 
 
-def _rest_monitor(sim: Simulation, scene: Scene) -> RestMonitor | None:
-    """The scene's stop-at-rest criterion (analysis.rest), or None when it has none."""
-    settings = scene.simulation
-    if settings.stop_at_rest <= 0.0:
-        return None
-    return RestMonitor(settings.stop_at_rest, settings.rest_hold)
 
-
-def _rest_energy_scale(sim: Simulation) -> float:
+def _rest_energy_scale(sim: Simulation, n_bodies: int) -> float:
     """m g d_eq of the mean body over all ranks [J] (collective): the rest criterion's
-    unit."""
+    unit, as analysis.bed.kinetic_scale takes it from an output frame."""
     b = sim.bodies
     n = b.n_owned
-    totals = sim.domain.sum(np.array([
-        float(np.sum(b.mass[:n])),
-        float(np.sum(2.0 * sim.table.shape_equal_radius[b.shape[:n]])), float(n)]))
-    count = max(totals[2], 1.0)
-    return totals[0] / count * float(np.linalg.norm(sim.gravity)) * totals[1] / count
+    mass, diameter = sim.domain.sum(np.array([
+        float(np.sum(b.mass[:n])), float(np.sum(2.0 * sim.table.shape_equal_radius[b.shape[:n]]))]))
+    count = max(n_bodies, 1)
+    return mass / count * float(np.linalg.norm(sim.gravity)) * diameter / count

@@ -35,7 +35,7 @@ from pardem.analysis.volume import DEFAULT_RESOLUTION, Box, RegionVolume, volume
 from pardem.contact.broad import expand_element_pairs, find_body_pairs
 from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS, narrow_phase_sweep
 from pardem.errors import InputError
-from pardem.io.reader import OutputFile
+from pardem.io.reader import OutputFile, open_output
 from pardem.scene import parse_scene
 from pardem.shapes import ShapeTable
 from pardem.shapes.quaternion import normalise_quaternion, quaternion_to_matrix
@@ -185,6 +185,23 @@ def kinetic_energies(bed: Bed) -> tuple[np.ndarray, np.ndarray]:
     return translational, rotational
 
 
+def kinetic_scale(bed: Bed) -> float:
+    """m g d_eq of the mean body [J]: the unit of the rest criterion (analysis.rest)."""
+    return float(np.mean(bed.mass[bed.shape_index])) * bed.gravity * 2.0 * float(np.mean(bed.equal_radius()))
+
+
+def relative_kinetic_history(path) -> tuple[np.ndarray, np.ndarray]:
+    """(times, kinetic energy per body / m g d_eq) of every frame of an output file."""
+    times, relative = [], []
+    with open_output(path) as out:
+        for step in out.frames:
+            bed = bed_from_output(out, step)
+            translational, rotational = kinetic_energies(bed)
+            times.append(float(out.frame_attrs(step)["time"]))
+            relative.append(float(np.mean(translational + rotational)) / kinetic_scale(bed))
+    return np.array(times), np.array(relative)
+
+
 # ----------------------------------------------------------------------------- summary
 
 
@@ -253,5 +270,5 @@ def analyze_bed(bed: Bed, margin_diameters: float = DEFAULT_MARGIN_DIAMETERS,
         bulk_coordination=float(per_body[centred].mean()) if np.any(centred) else math.nan,
         kinetic_translational=float(translational.mean()),
         kinetic_rotational=float(rotational.mean()),
-        kinetic_scale=float(np.mean(bed.mass[bed.shape_index])) * bed.gravity * diameter,
+        kinetic_scale=kinetic_scale(bed),
     )

@@ -253,9 +253,8 @@ class GhostPlan:
     send_buffer: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
     recv_buffer: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
     full_row_bytes: int = 0
-    # refresh_ghosts' Alltoallv message specs, made on its first call (the buffers and
-    # counts are fixed for the plan's life)
-    refresh_messages: tuple | None = None
+    # refresh_ghosts' Alltoallv message specs and column widths, made with the buffers
+    refresh_messages: tuple = ()
     refresh_widths: tuple[int, ...] = ()
 
     @property
@@ -322,11 +321,18 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
             raise ValueError(f"refreshed array {name!r} must be float64")
         widths.append(int(np.prod(with_ghosts[name].shape[1:], dtype=np.int64)))
     plan.refresh_names = tuple(refresh_names)
+    plan.refresh_widths = tuple(widths)
     plan.refresh_columns = np.concatenate([[0], np.cumsum(widths)]).astype(np.int64)
     total_width = int(plan.refresh_columns[-1])
     plan.send_buffer = np.empty((plan.send_rows.size, total_width))
     plan.recv_buffer = np.empty((plan.n_ghost, total_width))
-    plan.refresh_messages = None  # new buffers: refresh_ghosts makes its specs again
+    send_counts = plan.send_counts * total_width
+    recv_counts = plan.recv_counts * total_width
+    plan.refresh_messages = (
+        [plan.send_buffer, (send_counts.tolist(), _displacements(send_counts).tolist()),
+         MPI.DOUBLE],
+        [plan.recv_buffer, (recv_counts.tolist(), _displacements(recv_counts).tolist()),
+         MPI.DOUBLE])
     plan.full_row_bytes = row_bytes
     return with_ghosts
 
@@ -343,17 +349,8 @@ def _gather_columns(source: np.ndarray, rows: np.ndarray, out: np.ndarray,
 
 def refresh_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray]) -> None:
     """Overwrite the ghost rows of plan.refresh_names in place with the owners' current
-    values: one Alltoallv of the packed float64 block, into buffers made once per plan."""
-    if plan.refresh_messages is None:
-        width = plan.send_buffer.shape[1]
-        send_counts = plan.send_counts * width
-        recv_counts = plan.recv_counts * width
-        plan.refresh_messages = (
-            [plan.send_buffer, (send_counts.tolist(), _displacements(send_counts).tolist()),
-             MPI.DOUBLE],
-            [plan.recv_buffer, (recv_counts.tolist(), _displacements(recv_counts).tolist()),
-             MPI.DOUBLE])
-        plan.refresh_widths = tuple(int(w) for w in np.diff(plan.refresh_columns))
+    values: one Alltoallv of the packed float64 block, with the buffers and message specs
+    exchange_ghosts made for the plan."""
     n_total = plan.n_owned + plan.n_ghost
     columns = plan.refresh_columns
     for k, name in enumerate(plan.refresh_names):
