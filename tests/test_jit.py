@@ -55,5 +55,7 @@ def test_kernel_refuses_to_allocate():
 
 def test_hot_sweeps_are_kernels():
     from pardem.forces import sweep
-    for loop in (sweep._pair_sweep, sweep._wall_sweep):
+    from pardem import stepping
+    for loop in (sweep._pair_sweep, sweep._sphere_pair_sweep, sweep._wall_sweep,
+                 stepping._advance_spheres, stepping._advance_general):
         assert loop.targetoptions.get("_nrt") is False

@@ -18,11 +18,10 @@ import numpy as np
 from pardem.analysis.packing import bed_height, global_packing_fraction
 from pardem.analysis.rest import RestMonitor
 from pardem.bodies import Bodies, make_bodies
-from pardem.contact.broad import (element_pair_keys, expand_element_pairs,
-                                  find_body_pairs, needs_rebuild)
+from pardem.contact.broad import element_pair_keys, expand_element_pairs, find_body_pairs
 from pardem.contact.history import ContactHistory, TOUCHING
 from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS
-from pardem.dynamics.integrator import drift_rotate, kick, predict_velocities
+from pardem.dynamics.integrator import predict_velocities
 from pardem.dynamics.rotation import quat_multiply
 from pardem.dynamics.timestep import choose_time_step
 from pardem.errors import RunError
@@ -30,13 +29,14 @@ from pardem.forces.effective import effective_modulus, slip_ratio
 from pardem.forces.normal import CLIP_NORMAL_FORCE
 from pardem.forces.sweep import (STAT_CONTACTS, STAT_ELASTIC_ENERGY, STAT_FAILURES,
                                  STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO, STAT_SOLVES,
-                                 STAT_WORST_I, STAT_WORST_J, new_stats, select_pair_sweep,
-                                 wall_sweep)
+                                 STAT_WORST_I, STAT_WORST_J, new_stats)
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
 from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
-from pardem.shapes.quaternion import quaternion_to_matrix, quats_to_matrices
+from pardem.shapes.quaternion import quaternion_to_matrix
+from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, begin_step,
+                             select_advance)
 from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
@@ -177,8 +177,11 @@ class Simulation:
         self.shape_names = scene.shape_names
         self.table = ShapeTable.from_shapes([spec.shape for spec in scene.shapes.values()])
         self.elements = PrincipalElementTable.from_table(self.table)
-        # a scene of spheres never compiles the Newton solvers (forces.sweep)
-        self._pair_sweep = select_pair_sweep(self.elements.elem_params)
+        # a scene of spheres never compiles the Newton solvers (stepping, forces.sweep)
+        self._advance = select_advance(self.elements.elem_params)
+        # On one rank the steps between two rebuilds run in one kernel call, whose time
+        # counts as "forces"; True splits every step into its phases (K ranks always do).
+        self.phase_timings = False
         self._set_up_materials()
         self._set_up_walls()
         self.step_index = 0
@@ -358,45 +361,53 @@ class Simulation:
 
     # ------------------------------------------------------------------ forces
 
-    def _compute_forces(self) -> None:
-        started = time.perf_counter()
+    def _kernel_args(self) -> tuple:
+        """The arguments of the step kernels (stepping.advance_*) after `max_steps` and
+        `start`: gathered at each call, so they follow a rebuild or a changed setting."""
         b = self.bodies
-        v, w = b.predicted_velocity, b.predicted_angular_velocity
-        b.force[:] = 0.0
-        b.torque[:] = 0.0
+        e = self.elements
         if self._body_rot.shape[0] != len(b):
             self._body_rot = np.empty((len(b), 3, 3))
-        quats_to_matrices(b.quaternion, self._body_rot)
-        e = self.elements
-        pair_stats = self._pair_stats
-        pair_stats[:] = new_stats()
-        self._pair_sweep(self.pairs, b.position, self._body_rot, v, w,
-                         b.mass, b.material, e.elem_params, e.elem_offset, e.elem_rot,
-                         e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, e.elem_reach,
-                         e.elem_centred_sphere, self.separation_budget, self.pair_e_star,
-                         self.pair_interaction, self.pair_history.floats,
-                         self.pair_history.ints, self.tolerance, self.max_iterations,
-                         self.morph_steps, self.distance_min_blockiness, self.dt,
-                   CLIP_NORMAL_FORCE, b.force, b.torque, pair_stats, int(b.n_owned),
-                   self.with_tangential, self.with_rolling)
-        wall_stats = self._wall_stats
-        wall_stats[:] = new_stats()
-        wall_sweep(self.wall_candidates, b.position, self._body_rot, v, w, b.mass, b.material,
-                   e.elem_params, e.elem_offset, e.elem_rot, e.elem_equal_radius,
-                   e.elem_centred_sphere, self.wall_point, self.wall_normal, self.wall_e_star, self.wall_interaction,
-                   self.wall_history.floats, self.wall_history.ints, self.dt,
-                   CLIP_NORMAL_FORCE, b.force, b.torque, wall_stats, self.with_tangential,
-                   self.with_rolling)
+        return (int(b.n_owned), b.position, b.velocity, b.quaternion, b.angular_momentum,
+                b.force, b.torque, b.inv_mass, b.inv_inertia, b.mass, b.material,
+                b.predicted_velocity, b.predicted_angular_velocity, b.position_at_build,
+                self._body_rot, e.elem_params, e.elem_offset, e.elem_rot,
+                e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, e.elem_reach,
+                e.elem_centred_sphere, self.pairs, self.pair_history.floats,
+                self.pair_history.ints, self.pair_e_star, self.pair_interaction,
+                bool(self.separation_budget), self._pair_stats, self.wall_candidates,
+                self.wall_history.floats, self.wall_history.ints, self.wall_point,
+                self.wall_normal, self.wall_e_star, self.wall_interaction, self._wall_stats,
+                self.tolerance, self.max_iterations, self.morph_steps,
+                self.distance_min_blockiness, self.with_tangential, self.with_rolling,
+                CLIP_NORMAL_FORCE, self.gravity, self.dt, 0.5 * self.skin,
+                MAX_OVERLAP_FRACTION)
+
+    def _run_kernel(self, max_steps: int, start: int) -> tuple[int, bool]:
+        """One call of the step kernel; books its time under "forces", takes its
+        counters and stops the run on a blow-up overlap. Returns (steps completed,
+        rebuild pending)."""
+        started = time.perf_counter()
+        done, rebuild, failures = self._advance(max_steps, start, *self._kernel_args())
+        self.timings["forces"] += time.perf_counter() - started
+        pair_stats, wall_stats = self._pair_stats, self._wall_stats
         s = self.stats
         s.contacts = int(pair_stats[STAT_CONTACTS])
         s.wall_contacts = int(wall_stats[STAT_CONTACTS])
         s.solves = int(pair_stats[STAT_SOLVES])
         s.iterations = int(pair_stats[STAT_ITERATIONS])
         s.solver_failures = int(pair_stats[STAT_FAILURES])
-        s.total_solver_failures += s.solver_failures
+        s.total_solver_failures += int(failures)
         s.elastic_energy = float(pair_stats[STAT_ELASTIC_ENERGY] + wall_stats[STAT_ELASTIC_ENERGY])
-        self.timings["forces"] += time.perf_counter() - started
-        self._check_overlaps(pair_stats, wall_stats)
+        self.step_index += done
+        self.time = self.step_index * self.dt
+        if not rebuild:
+            self._check_overlaps(pair_stats, wall_stats)
+        return done, rebuild
+
+    def _compute_forces(self) -> None:
+        """Forces and torques at the present state (set-up; no step, no kick)."""
+        self._run_kernel(0, START_FORCES)
 
     def _predict(self) -> None:
         """End-of-step velocities of the owned rows for the contact laws
@@ -412,35 +423,43 @@ class Simulation:
 
     def step(self, count: int = 1) -> None:
         """Advance `count` steps of dt (collective over the ranks)."""
-        half = 0.5 * self.dt
-        for _ in range(count):
-            b = self.bodies
-            n = b.n_owned
-            started = time.perf_counter()
-            kick(b.velocity[:n], b.angular_momentum[:n], b.force[:n], b.torque[:n],
-                 b.inv_mass[:n], self.gravity, half)
-            drift_rotate(b.position[:n], b.velocity[:n], b.quaternion[:n],
-                         b.angular_momentum[:n], b.inv_inertia[:n], b.inv_mass[:n], self.dt)
-            self._predict()
-            self.timings["integration"] += time.perf_counter() - started
-            moved = needs_rebuild(b.position[:n], self.position_at_build, self.skin)
-            started = time.perf_counter()
-            if self._agree(moved):
+        if self.domain.parallel or self.phase_timings:
+            for _ in range(count):
+                self._step_in_phases()
+            return
+        # one rank: every stretch between two rebuilds (or health checks) in one call
+        remaining = count
+        start = START_NEW
+        while remaining > 0:
+            chunk = min(remaining, CHECK_EVERY - self.step_index % CHECK_EVERY)
+            done, rebuild = self._run_kernel(chunk, start)
+            remaining -= done
+            start = START_NEW
+            if rebuild:
                 self._rebuild()
-            else:
-                self.domain.refresh_ghosts(b.arrays())
-                self.timings["communication"] += time.perf_counter() - started
-            self._compute_forces()
-            b = self.bodies
-            n = b.n_owned
-            started = time.perf_counter()
-            kick(b.velocity[:n], b.angular_momentum[:n], b.force[:n], b.torque[:n],
-                 b.inv_mass[:n], self.gravity, half)
-            self.timings["integration"] += time.perf_counter() - started
-            self.step_index += 1
-            self.time = self.step_index * self.dt
-            if self.step_index % CHECK_EVERY == 0:
+                start = START_FINISH  # the step in progress goes on with its forces
+            if done and self.step_index % CHECK_EVERY == 0:
                 self.check_health()
+
+    def _step_in_phases(self) -> None:
+        """One step as separate kernel calls: the first half (stepping.begin_step), the
+        rebuild or ghost refresh, then forces and the closing kick."""
+        b = self.bodies
+        started = time.perf_counter()
+        moved = begin_step(int(b.n_owned), b.position, b.velocity, b.quaternion,
+                           b.angular_momentum, b.force, b.torque, b.inv_mass, b.inv_inertia,
+                           b.predicted_velocity, b.predicted_angular_velocity,
+                           b.position_at_build, self.gravity, self.dt, 0.5 * self.skin)
+        self.timings["integration"] += time.perf_counter() - started
+        started = time.perf_counter()
+        if self._agree(bool(moved)):
+            self._rebuild()
+        else:
+            self.domain.refresh_ghosts(b.arrays())
+            self.timings["communication"] += time.perf_counter() - started
+        self._run_kernel(1, START_FINISH)
+        if self.step_index % CHECK_EVERY == 0:
+            self.check_health()
 
     # ------------------------------------------------------------------ checks
 

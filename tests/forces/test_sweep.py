@@ -121,23 +121,23 @@ elements = [
 
 def test_a_sphere_scene_takes_the_closed_form_kernels_with_the_general_kernels_results(monkeypatch):
     """Two-sphere clumps: every element a sphere, none at its body's centre. The scene
-    runs pair_sweep_spheres and place_sphere_candidates (no Newton solver compiled); they
+    runs advance_spheres and place_sphere_candidates (no Newton solver compiled); they
     insert the same bodies and give the same forces, bit for bit, as the general kernels,
     which reach the same closed form through the solver's sphere branch."""
     import pardem.insertion
     from pardem.contact.history import TANGENTIAL
-    from pardem.forces.sweep import pair_sweep, pair_sweep_spheres, select_pair_sweep
+    from pardem.stepping import advance_general, advance_spheres, select_advance
 
     sim = Simulation(parse_scene(CLUMPS))
-    assert select_pair_sweep(sim.elements.elem_params) is pair_sweep_spheres
-    assert select_pair_sweep(Simulation(parse_scene(SETTLING)).elements.elem_params) is pair_sweep
+    assert select_advance(sim.elements.elem_params) is advance_spheres
+    assert select_advance(Simulation(parse_scene(SETTLING)).elements.elem_params) is advance_general
     assert not sim.elements.elem_centred_sphere.any()
     with monkeypatch.context() as patch:
         patch.setattr(pardem.insertion, "all_spheres", lambda params: False)
         general = Simulation(parse_scene(CLUMPS))
     np.testing.assert_array_equal(general.bodies.position, sim.bodies.position)
     np.testing.assert_array_equal(general.bodies.quaternion, sim.bodies.quaternion)
-    general._pair_sweep = pair_sweep
+    general._advance = advance_general
     for _ in range(12):
         sim.step(1000)
         general.step(1000)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pardem.jit import kernel
 from pardem.shapes.quaternion import quat_to_matrix
 
 # History keys pack (global id, element index within its shape) into one int64:
@@ -262,7 +263,7 @@ def element_pair_keys(element_pairs: np.ndarray, global_id: np.ndarray, body_sha
     return keys
 
 
-@njit(cache=True)
+@kernel
 def _needs_rebuild(position, position_at_build, quaternion, quaternion_at_build, offset_reach,
                    half_skin, with_rotation):
     for i in range(position.shape[0]):
@@ -284,6 +285,15 @@ def _needs_rebuild(position, position_at_build, quaternion, quaternion_at_build,
         if moved > half_skin:
             return True
     return False
+
+
+@kernel(inline="always")
+def moved_beyond(position, position_at_build, half_skin):
+    """True when some row of position is farther than half_skin from position_at_build
+    (needs_rebuild's body criterion, for the step kernels; the rotation arrays it does
+    not read are stand-ins)."""
+    return _needs_rebuild(position, position_at_build, position, position, position[:, 0],
+                          half_skin, False)
 
 
 def needs_rebuild(position: np.ndarray, position_at_build: np.ndarray, skin: float,

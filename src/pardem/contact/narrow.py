@@ -817,9 +817,10 @@ def sphere_contact(c_i, r_i, c_j, r_j, normal, point):
     d2 = c_j[2] - c_i[2]
     d = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     if d > 0.0:
-        normal[0] = d0 / d
-        normal[1] = d1 / d
-        normal[2] = d2 / d
+        inverse = 1.0 / d  # one division, not three: within 1 ulp of d0 / d
+        normal[0] = d0 * inverse
+        normal[1] = d1 * inverse
+        normal[2] = d2 * inverse
     else:
         normal[0] = 1.0
         normal[1] = 0.0

@@ -27,7 +27,7 @@ of the world angular momentum.
 import numpy as np
 
 from pardem.jit import kernel
-from pardem.dynamics.rotation import (quat_multiply, quat_multiply_conjugate,
+from pardem.dynamics.rotation import (cos_sin, quat_multiply, quat_multiply_conjugate,
                                       quat_normalize, quat_rotate_inverse_xyz,
                                       quat_rotate_xyz, quat_turn_about_own_axis)
 
@@ -39,15 +39,15 @@ def _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, axis, dt):
     way (returned), leaving the world momentum unchanged."""
     if axis == 0:
         angle = l0 * inv_inertia[0] * dt
-        c, s = np.cos(angle), np.sin(angle)
+        c, s = cos_sin(angle)
         l1, l2 = c * l1 + s * l2, -s * l1 + c * l2
     elif axis == 1:
         angle = l1 * inv_inertia[1] * dt
-        c, s = np.cos(angle), np.sin(angle)
+        c, s = cos_sin(angle)
         l2, l0 = c * l2 + s * l0, -s * l2 + c * l0
     else:
         angle = l2 * inv_inertia[2] * dt
-        c, s = np.cos(angle), np.sin(angle)
+        c, s = cos_sin(angle)
         l0, l1 = c * l0 + s * l1, -s * l0 + c * l1
     quat_turn_about_own_axis(q, axis, angle)
     return l0, l1, l2
@@ -92,8 +92,8 @@ def rotate_spherical_top(q, angular_momentum, inv_moment, dt):
     if rate == 0.0:
         return
     half = 0.5 * rate * dt
-    c = np.cos(half)
-    s = np.sin(half) / rate
+    c, s = cos_sin(half)
+    s /= rate
     ax, ay, az = s * wx, s * wy, s * wz
     w, x, y, z = q[0], q[1], q[2], q[3]
     q[0] = c * w - ax * x - ay * y - az * z
@@ -205,5 +205,9 @@ def predict_velocities(quaternion, velocity, angular_momentum, force, torque, in
             velocity_out[b, k] = velocity[b, k] + scale * (force[b, k] * inv_mass[b] + gravity[k])
             # the predicted momentum, turned in place into the angular velocity below
             angular_velocity_out[b, k] = angular_momentum[b, k] + scale * torque[b, k]
-        angular_velocity_from_momentum(quaternion[b], angular_velocity_out[b], inv_inertia[b],
-                                       angular_velocity_out[b])
+        if _is_spherical_top(inv_inertia[b]):  # omega = L / I: no frame to turn into
+            for k in range(3):
+                angular_velocity_out[b, k] *= inv_inertia[b, 0]
+        else:
+            angular_velocity_from_momentum(quaternion[b], angular_velocity_out[b],
+                                           inv_inertia[b], angular_velocity_out[b])

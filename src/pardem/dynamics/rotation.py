@@ -82,12 +82,33 @@ def quat_rotate_inverse(q, v, out):
     out[0], out[1], out[2] = quat_rotate_inverse_xyz(q, v[0], v[1], v[2])
 
 
+# Below this angle [rad] cos_sin takes the Taylor polynomials: a step turns a grain by
+# |omega| dt, about 1e-4 rad in a pour, so the library calls are the rare case.
+SMALL_ANGLE = 2.0 ** -5
+
+
+@kernel(inline="always")
+def cos_sin(angle):
+    """(cos(angle), sin(angle)). For |angle| <= SMALL_ANGLE the Taylor polynomials to
+    degree 8 and 9, whose truncation errors (< angle^10 / 10! and, relative,
+    angle^10 / 11!: below 3e-22) are far under a double's rounding, so they agree with
+    np.cos / np.sin to an ulp (tests/dynamics/test_rotation.py) at a fraction of the cost
+    of two library calls."""
+    if abs(angle) > SMALL_ANGLE:
+        return np.cos(angle), np.sin(angle)
+    a2 = angle * angle
+    cosine = 1.0 - 0.5 * a2 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (
+        1.0 - a2 * (1.0 / 56.0))))
+    sine = angle * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (
+        1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0)))))
+    return cosine, sine
+
+
 @kernel
 def quat_turn_about_own_axis(q, axis, angle):
     """q <- q (x) (cos(angle/2), sin(angle/2) e_axis): turn the frame by angle about its
     own axis ``axis`` (0, 1 or 2), in place."""
-    c = np.cos(0.5 * angle)
-    s = np.sin(0.5 * angle)
+    c, s = cos_sin(0.5 * angle)
     w, x, y, z = q[0], q[1], q[2], q[3]
     if axis == 0:
         q[0] = c * w - s * x

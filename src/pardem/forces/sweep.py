@@ -10,16 +10,16 @@ same, bit for bit, whatever rows or ranks the bodies live on.
 Bodies are posed by their PRINCIPAL quaternion (dynamics.integrator); the element table
 passed here is expressed in the principal frame (simulation.principal_element_table).
 
-Specialisation: `pair_sweep` and `wall_sweep` take the scene's flags (friction, rolling)
-and skip the terms a scene does not use. A scene of spheres runs `pair_sweep_spheres`,
-which compiles no Newton solver (`select_pair_sweep`). Two spheres centred on their bodies skip the
-rotations, the box test and the Newton solve (closed form).
+Specialisation: the sweeps take the scene's flags (friction, rolling) and skip the
+terms a scene does not use. A scene of spheres runs `_sphere_pair_sweep`, which compiles
+no Newton solver (stepping.select_advance). Two spheres centred on their bodies skip the
+separation budget, the rotations, the box test and the Newton solve (closed form).
 
-Each sweep is a thin allocating wrapper around a `pardem.jit.kernel` loop: the loop runs
-without reference counting, which made every array view an atomic operation.
+The sweeps are `pardem.jit.kernel` loops, without reference counting (which made every
+array view an atomic operation), called by the step kernels (pardem.stepping), which
+allocate their scratch arrays.
 """
 import numpy as np
-from numba import njit
 
 from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
@@ -88,10 +88,18 @@ def _closing_speed_bound(velocity, angular_velocity, bi, bj, reach_i, reach_j):
     return np.sqrt(dv) + np.sqrt(wi) * reach_i + np.sqrt(wj) * reach_j
 
 
-def new_stats() -> np.ndarray:
-    stats = np.zeros(N_STATS)
+@kernel(inline="always")
+def reset_stats(stats):
+    """Counters before a sweep: zeros, no worst or failed pair (-1)."""
+    for k in range(N_STATS):
+        stats[k] = 0.0
     stats[STAT_WORST_I] = stats[STAT_WORST_J] = -1.0
     stats[STAT_FAILED_I] = stats[STAT_FAILED_J] = -1.0
+
+
+def new_stats() -> np.ndarray:
+    stats = np.empty(N_STATS)
+    reset_stats(stats)
     return stats
 
 
@@ -100,6 +108,15 @@ def _clear_tangential(history_floats, k):
     history_floats[k, 0] = 0.0
     history_floats[k, 1] = 0.0
     history_floats[k, 2] = 0.0
+
+
+@kernel(inline="always")
+def _set_apart(history_floats, history_ints, k, gap):
+    """Pair k found apart by at least gap: not touching, no tangential spring, gap as its
+    separation budget."""
+    history_ints[k, TOUCHING] = 0
+    _clear_tangential(history_floats, k)
+    history_floats[k, GAP] = gap
 
 
 @kernel(inline="always")
@@ -144,37 +161,15 @@ def _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, vel
         torque[bi, d] += torque_i[d]
         torque[bj, d] += torque_j[d]
     stats[STAT_CONTACTS] += once
-    ratio = overlap / min(r_i, r_j)
-    if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
-        stats[STAT_MAX_OVERLAP_RATIO] = ratio
+    smaller = min(r_i, r_j)
+    if overlap > stats[STAT_MAX_OVERLAP_RATIO] * smaller:  # divide only for a new worst
+        stats[STAT_MAX_OVERLAP_RATIO] = overlap / smaller
         stats[STAT_WORST_I] = bi
         stats[STAT_WORST_J] = bj
     stats[STAT_ELASTIC_ENERGY] += once * 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
 
 
 PAIR_SCRATCH_ROWS = 21
-
-
-@njit(cache=True)
-def pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-               body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-               elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-               pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-               max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-               force, torque, stats, n_owned, with_tangential, with_rolling):
-    """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
-    accumulated into force and torque; with_tangential / with_rolling switch Eqs. 16-17 and
-    18 (a scene without a term never evaluates it). Rows below n_owned are this rank's
-    bodies: a pair is counted in the stats only where its first (lower-id) body is owned,
-    so a pair across a slab boundary, evaluated on both ranks, is counted once."""
-    _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-                pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
-                max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-                force, torque, stats, n_owned, with_tangential, with_rolling,
-                np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
-                np.zeros((PAIR_SCRATCH_ROWS, 3)))
 
 
 @kernel
@@ -185,9 +180,13 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
                 force, torque, stats, n_owned, with_tangential, with_rolling,
                 work, system, morph, scratch):
-    """pair_sweep's loop, without reference counting (pardem.jit); work, system, morph:
-    the narrow-phase workspaces, scratch (PAIR_SCRATCH_ROWS, 3): one pair's poses and
-    vectors."""
+    """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
+    accumulated into force and torque; with_tangential / with_rolling switch Eqs. 16-17 and
+    18 (a scene without a term never evaluates it). Rows below n_owned are this rank's
+    bodies: a pair is counted in the stats only where its first (lower-id) body is owned,
+    so a pair across a slab boundary, evaluated on both ranks, is counted once. work,
+    system, morph: the narrow-phase workspaces, scratch (PAIR_SCRATCH_ROWS, 3): one pair's
+    poses and vectors."""
     rot_i = scratch[0:3]
     rot_j = scratch[3:6]
     origin_i = scratch[6]
@@ -208,20 +207,18 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
-        if use_gap and _still_apart(history_floats, k, velocity, angular_velocity, bi, bj,
-                                    elem_reach[ei], elem_reach[ej], dt):
-            stats[STAT_SKIPPED] += once  # no geometry this step: an exact skip, not a guess
-            continue
         if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
             # two spheres at their bodies' centres: the exact contact in closed form, no
-            # rotation, box test or Newton solve; when apart the gap itself is the budget
+            # rotation, box test or Newton solve, and cheaper than the separation budget
             overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
                                      elem_params[ej, 0], normal, point)
             if overlap <= 0.0:
-                history_ints[k, TOUCHING] = 0
-                _clear_tangential(history_floats, k)
-                history_floats[k, GAP] = -overlap
+                _set_apart(history_floats, history_ints, k, -overlap)
                 continue
+        elif use_gap and _still_apart(history_floats, k, velocity, angular_velocity, bi,
+                                      bj, elem_reach[ei], elem_reach[ej], dt):
+            stats[STAT_SKIPPED] += once  # no geometry this step: an exact skip, not a guess
+            continue
         else:
             body_rot_i = body_rot[bi]
             pose_element_box(body_rot_i, position[bi], elem_rot[ei], elem_offset[ei],
@@ -279,11 +276,9 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 history_floats[k, LAMBDA] = lam
                 history_ints[k, WARM_VALID] = 1
             if overlap <= 0.0:
-                history_ints[k, TOUCHING] = 0
-                _clear_tangential(history_floats, k)
-                history_floats[k, GAP] = max(0.0, separation_lower_bound(
+                _set_apart(history_floats, history_ints, k, max(0.0, separation_lower_bound(
                     elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
-                    normal[0], normal[1], normal[2], own))
+                    normal[0], normal[1], normal[2], own)))
                 continue
         history_ints[k, TOUCHING] = 1
         _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, velocity,
@@ -296,44 +291,18 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
 SPHERE_SCRATCH_ROWS = 11
 
 
-@njit(cache=True)
-def pair_sweep_spheres(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                       body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                       elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-                       pair_e_star, pair_interaction, history_floats, history_ints,
-                       tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
-                       clip_attraction, force, torque, stats, n_owned, with_tangential,
-                       with_rolling):
-    """pair_sweep for a scene whose elements are all spheres (clumps of spheres
-    included): every pair in closed form, so no Newton solver, box test or support
-    function is compiled (select_pair_sweep). Same arguments as pair_sweep; the solver
-    settings and the box arrays are unused. The same forces as pair_sweep, bit for bit
-    (tests/forces/test_sweep.py)."""
-    _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
-                       body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                       elem_reach, elem_centred_sphere, use_gap, pair_e_star,
-                       pair_interaction, history_floats, history_ints, dt, clip_attraction,
-                       force, torque, stats, n_owned, with_tangential, with_rolling,
-                       np.zeros((SPHERE_SCRATCH_ROWS, 3)))
-
-
-def select_pair_sweep(elem_params: np.ndarray):
-    """The pair sweep for a scene's element table: pair_sweep_spheres when every element
-    is a sphere, else pair_sweep (which compiles the Newton solvers)."""
-    return pair_sweep_spheres if all_spheres(elem_params) else pair_sweep
-
-
 @kernel
 def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
                        body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                        elem_reach, elem_centred_sphere, use_gap, pair_e_star,
                        pair_interaction, history_floats, history_ints, dt, clip_attraction,
                        force, torque, stats, n_owned, with_tangential, with_rolling, scratch):
-    """pair_sweep_spheres' loop: _pair_sweep's budget skip and contact laws
-    (_apply_contact_laws), with the closed-form sphere contact in place of the screens
-    and the solve.
-    A sphere off its body's centre is posed as _pair_sweep poses it (pose_element), so
-    the contact is the same to the bit; an apart pair's budget is its exact gap."""
+    """_pair_sweep for a scene whose elements are all spheres (clumps of spheres
+    included): its budget skip and contact laws (_apply_contact_laws), with the
+    closed-form sphere contact in place of the screens and the solve, so no Newton
+    solver, box test or support function is compiled. A sphere off its body's centre is
+    posed as _pair_sweep poses it (pose_element): the same forces, bit for bit
+    (tests/forces/test_sweep.py); an apart pair's budget is its exact gap."""
     rot_i = scratch[0:3]
     origin_i = scratch[3]
     origin_j = scratch[4]
@@ -346,13 +315,13 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
-        if use_gap and _still_apart(history_floats, k, velocity, angular_velocity, bi, bj,
-                                    elem_reach[ei], elem_reach[ej], dt):
-            stats[STAT_SKIPPED] += once  # no geometry this step: an exact skip, not a guess
-            continue
         if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
             overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
                                      elem_params[ej, 0], normal, point)
+        elif use_gap and _still_apart(history_floats, k, velocity, angular_velocity, bi,
+                                      bj, elem_reach[ei], elem_reach[ej], dt):
+            stats[STAT_SKIPPED] += once  # no geometry this step: an exact skip, not a guess
+            continue
         else:
             pose_element(body_rot[bi], position[bi], elem_rot[ei], elem_offset[ei], rot_i,
                          origin_i)
@@ -362,9 +331,7 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
                                      elem_params[ej, 0], normal, point)
             stats[STAT_SOLVES] += once  # the closed form in place of a solve
         if overlap <= 0.0:
-            history_ints[k, TOUCHING] = 0
-            _clear_tangential(history_floats, k)
-            history_floats[k, GAP] = -overlap
+            _set_apart(history_floats, history_ints, k, -overlap)
             continue
         history_ints[k, TOUCHING] = 1
         _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, velocity,
@@ -377,23 +344,6 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
 WALL_SCRATCH_ROWS = 12
 
 
-@njit(cache=True)
-def wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body_mass,
-               body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-               elem_centred_sphere, wall_point, wall_normal, wall_e_star, wall_interaction, history_floats,
-               history_ints, dt, clip_attraction, force, torque, stats, with_tangential,
-               with_rolling):
-    """Every element-wall candidate of a step (candidates: rows (body row, element,
-    wall)), contact laws accumulated into force and torque; a rigid, immovable flat wall
-    (R* = R_i, m* = m_i, physics.md). with_tangential / with_rolling as in pair_sweep."""
-    _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body_mass,
-                body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_centred_sphere, wall_point, wall_normal, wall_e_star, wall_interaction, history_floats,
-                history_ints, dt, clip_attraction, force, torque, stats, with_tangential,
-                with_rolling,
-                np.zeros((WALL_SCRATCH_ROWS, 3)))
-
-
 @kernel
 def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
@@ -401,7 +351,9 @@ def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body
                 history_ints, dt, clip_attraction, force, torque, stats, with_tangential,
                 with_rolling,
                 scratch):
-    """wall_sweep's loop, without reference counting (pardem.jit)."""
+    """Every element-wall candidate of a step (candidates: rows (body row, element,
+    wall)), contact laws accumulated into force and torque; a rigid, immovable flat wall
+    (R* = R_i, m* = m_i, physics.md). with_tangential / with_rolling as in _pair_sweep."""
     rot = scratch[0:3]
     origin = scratch[3]
     own_buf = scratch[4]

@@ -1,0 +1,249 @@
+"""Whole steps in one kernel call (design.md "One step").
+
+    kick(dt/2); drift + rotate(dt); predict end-of-step velocities;
+    [stop: the neighbour lists must be rebuilt]; forces (pairs, walls); kick(dt/2)
+
+`advance_spheres` / `advance_general` run up to `max_steps` such steps and return early
+when some owned body has moved more than skin/2 since the lists were built (before that
+step's forces: the caller rebuilds, then resumes the step with START_FINISH) or after a
+step whose deepest overlap exceeds the blow-up limit (the caller reports it). On one
+rank `Simulation.step` runs the whole stretch between two rebuilds in one call: one
+Numba dispatch instead of about ten a step, which in a dense sphere bed was a fifth of
+the step (benchmarks/README.md, "Fused steps"). On K ranks each step is `begin_step`,
+the ghost refresh (MPI, in Python), then `advance_*(1, START_FINISH, ...)`.
+
+The two variants differ only in the pair sweep they call (forces.sweep): the sphere one
+never compiles a Newton solver. Both take the same arguments (`Simulation._step_args`).
+The arithmetic is the per-phase kernels' (dynamics.integrator, forces.sweep), so the
+trajectory is the same bit for bit however the steps are grouped into calls.
+"""
+import numpy as np
+from numba import njit
+
+from pardem.contact.broad import moved_beyond
+from pardem.contact.narrow import WORK_ROWS
+from pardem.dynamics.integrator import drift_rotate, kick, predict_velocities
+from pardem.forces.sweep import (PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS, STAT_FAILURES,
+                                 STAT_MAX_OVERLAP_RATIO, WALL_SCRATCH_ROWS, _pair_sweep,
+                                 _sphere_pair_sweep, _wall_sweep, reset_stats)
+from pardem.jit import kernel
+from pardem.shapes.quaternion import quats_to_matrices
+
+# Where a call starts (argument `start`).
+START_NEW = 0      # a new step: kick, drift, ...
+START_FINISH = 1   # the step in progress after its rebuild or ghost refresh: forces, kick
+START_FORCES = 2   # forces at the present state only, no kick, no step (set-up)
+
+
+@kernel(inline="always")
+def _begin(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
+           inv_mass, inv_inertia, predicted_velocity, predicted_angular_velocity,
+           position_at_build, gravity, dt, half_skin):
+    n = n_owned
+    kick(velocity[:n], angular_momentum[:n], force[:n], torque[:n], inv_mass[:n], gravity,
+         0.5 * dt)
+    drift_rotate(position[:n], velocity[:n], quaternion[:n], angular_momentum[:n],
+                 inv_inertia[:n], inv_mass[:n], dt)
+    predict_velocities(quaternion[:n], velocity[:n], angular_momentum[:n], force[:n],
+                       torque[:n], inv_mass[:n], inv_inertia[:n], gravity, 0.5 * dt,
+                       predicted_velocity[:n], predicted_angular_velocity[:n])
+    return moved_beyond(position[:n], position_at_build[:n], half_skin)
+
+
+@kernel
+def begin_step(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
+               inv_mass, inv_inertia, predicted_velocity, predicted_angular_velocity,
+               position_at_build, gravity, dt, half_skin):
+    """The first half of a step on the owned rows: kick(dt/2), drift + rotate(dt), the
+    end-of-step velocity prediction (integrator.predict_velocities). True when some
+    owned body moved more than half_skin since the lists were built."""
+    return _begin(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
+                  inv_mass, inv_inertia, predicted_velocity, predicted_angular_velocity,
+                  position_at_build, gravity, dt, half_skin)
+
+
+@kernel(inline="always")
+def _clear_forces(force, torque, quaternion, body_rot, pair_stats, wall_stats):
+    """Before a force evaluation: zero forces and torques of every row (ghosts too: a
+    ghost's are discarded), the bodies' rotation matrices, fresh counters."""
+    for b in range(force.shape[0]):
+        for d in range(3):
+            force[b, d] = 0.0
+            torque[b, d] = 0.0
+    quats_to_matrices(quaternion, body_rot)
+    reset_stats(pair_stats)
+    reset_stats(wall_stats)
+
+
+@kernel(inline="always")
+def _end(n_owned, velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick,
+         pair_stats, wall_stats, max_overlap_ratio):
+    """After a force evaluation: the closing kick (dt_kick: dt/2, or 0 at set-up); True
+    when an overlap went beyond max_overlap_ratio (the caller stops the run)."""
+    n = n_owned
+    kick(velocity[:n], angular_momentum[:n], force[:n], torque[:n], inv_mass[:n], gravity,
+         dt_kick)
+    return max(pair_stats[STAT_MAX_OVERLAP_RATIO],
+               wall_stats[STAT_MAX_OVERLAP_RATIO]) > max_overlap_ratio
+
+
+@njit(cache=True)
+def advance_spheres(max_steps, start, n_owned, position, velocity, quaternion,
+                    angular_momentum, force, torque, inv_mass, inv_inertia, body_mass,
+                    body_material, predicted_velocity, predicted_angular_velocity,
+                    position_at_build, body_rot, elem_params, elem_offset, elem_rot,
+                    elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
+                    elem_centred_sphere, pairs, pair_history_floats, pair_history_ints,
+                    pair_e_star, pair_interaction, use_gap, pair_stats, wall_candidates,
+                    wall_history_floats, wall_history_ints, wall_point, wall_normal,
+                    wall_e_star, wall_interaction, wall_stats, tolerance, max_iterations,
+                    morph_steps, distance_min_blockiness, with_tangential, with_rolling,
+                    clip_attraction, gravity, dt, half_skin, max_overlap_ratio):
+    """Up to max_steps steps of a scene whose elements are all spheres
+    (forces.sweep.pair_sweep_spheres' kernel; the solver settings are unused). Returns
+    (steps completed, rebuild pending, solver failures summed over the steps)."""
+    return _advance_spheres(
+        max_steps, start, n_owned, position, velocity, quaternion, angular_momentum, force,
+        torque, inv_mass, inv_inertia, body_mass, body_material, predicted_velocity,
+        predicted_angular_velocity, position_at_build, body_rot, elem_params, elem_offset,
+        elem_rot, elem_equal_radius, elem_reach, elem_centred_sphere, pairs,
+        pair_history_floats, pair_history_ints, pair_e_star, pair_interaction, use_gap,
+        pair_stats, wall_candidates, wall_history_floats, wall_history_ints, wall_point,
+        wall_normal, wall_e_star, wall_interaction, wall_stats, with_tangential,
+        with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
+        np.zeros((SPHERE_SCRATCH_ROWS, 3)), np.zeros((WALL_SCRATCH_ROWS, 3)))
+
+
+@kernel
+def _advance_spheres(max_steps, start, n_owned, position, velocity, quaternion,
+                     angular_momentum, force, torque, inv_mass, inv_inertia, body_mass,
+                     body_material, predicted_velocity, predicted_angular_velocity,
+                     position_at_build, body_rot, elem_params, elem_offset, elem_rot,
+                     elem_equal_radius, elem_reach, elem_centred_sphere, pairs,
+                     pair_history_floats, pair_history_ints, pair_e_star, pair_interaction,
+                     use_gap, pair_stats, wall_candidates, wall_history_floats,
+                     wall_history_ints, wall_point, wall_normal, wall_e_star,
+                     wall_interaction, wall_stats, with_tangential, with_rolling,
+                     clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
+                     pair_scratch, wall_scratch):
+    done = 0
+    failures = 0.0
+    forces_due = start != START_NEW
+    while True:
+        if not forces_due:
+            if done == max_steps:
+                break
+            if _begin(n_owned, position, velocity, quaternion, angular_momentum, force,
+                      torque, inv_mass, inv_inertia, predicted_velocity,
+                      predicted_angular_velocity, position_at_build, gravity, dt, half_skin):
+                return done, True, failures
+        forces_due = False
+        _clear_forces(force, torque, quaternion, body_rot, pair_stats, wall_stats)
+        _sphere_pair_sweep(pairs, position, body_rot, predicted_velocity,
+                           predicted_angular_velocity, body_mass, body_material, elem_params,
+                           elem_offset, elem_rot, elem_equal_radius, elem_reach,
+                           elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
+                           pair_history_floats, pair_history_ints, dt, clip_attraction,
+                           force, torque, pair_stats, n_owned, with_tangential,
+                           with_rolling, pair_scratch)
+        _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
+                    predicted_angular_velocity, body_mass, body_material, elem_params,
+                    elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere,
+                    wall_point, wall_normal, wall_e_star, wall_interaction,
+                    wall_history_floats, wall_history_ints, dt, clip_attraction, force,
+                    torque, wall_stats, with_tangential, with_rolling, wall_scratch)
+        failures += pair_stats[STAT_FAILURES]
+        if start == START_FORCES:
+            return 0, False, failures
+        done += 1
+        if _end(n_owned, velocity, angular_momentum, force, torque, inv_mass, gravity,
+                0.5 * dt, pair_stats, wall_stats, max_overlap_ratio):
+            break
+    return done, False, failures
+
+
+@njit(cache=True)
+def advance_general(max_steps, start, n_owned, position, velocity, quaternion,
+                    angular_momentum, force, torque, inv_mass, inv_inertia, body_mass,
+                    body_material, predicted_velocity, predicted_angular_velocity,
+                    position_at_build, body_rot, elem_params, elem_offset, elem_rot,
+                    elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
+                    elem_centred_sphere, pairs, pair_history_floats, pair_history_ints,
+                    pair_e_star, pair_interaction, use_gap, pair_stats, wall_candidates,
+                    wall_history_floats, wall_history_ints, wall_point, wall_normal,
+                    wall_e_star, wall_interaction, wall_stats, tolerance, max_iterations,
+                    morph_steps, distance_min_blockiness, with_tangential, with_rolling,
+                    clip_attraction, gravity, dt, half_skin, max_overlap_ratio):
+    """advance_spheres for any scene (forces.sweep.pair_sweep's kernel: box test,
+    midway-point solve)."""
+    return _advance_general(
+        max_steps, start, n_owned, position, velocity, quaternion, angular_momentum, force,
+        torque, inv_mass, inv_inertia, body_mass, body_material, predicted_velocity,
+        predicted_angular_velocity, position_at_build, body_rot, elem_params, elem_offset,
+        elem_rot, elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
+        elem_centred_sphere, pairs, pair_history_floats, pair_history_ints, pair_e_star,
+        pair_interaction, use_gap, pair_stats, wall_candidates, wall_history_floats,
+        wall_history_ints, wall_point, wall_normal, wall_e_star, wall_interaction,
+        wall_stats, tolerance, max_iterations, morph_steps, distance_min_blockiness,
+        with_tangential, with_rolling, clip_attraction, gravity, dt, half_skin,
+        max_overlap_ratio, np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
+        np.zeros((PAIR_SCRATCH_ROWS, 3)), np.zeros((WALL_SCRATCH_ROWS, 3)))
+
+
+@kernel
+def _advance_general(max_steps, start, n_owned, position, velocity, quaternion,
+                     angular_momentum, force, torque, inv_mass, inv_inertia, body_mass,
+                     body_material, predicted_velocity, predicted_angular_velocity,
+                     position_at_build, body_rot, elem_params, elem_offset, elem_rot,
+                     elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
+                     elem_centred_sphere, pairs, pair_history_floats, pair_history_ints,
+                     pair_e_star, pair_interaction, use_gap, pair_stats, wall_candidates,
+                     wall_history_floats, wall_history_ints, wall_point, wall_normal,
+                     wall_e_star, wall_interaction, wall_stats, tolerance, max_iterations,
+                     morph_steps, distance_min_blockiness, with_tangential, with_rolling,
+                     clip_attraction, gravity, dt, half_skin, max_overlap_ratio, work,
+                     system, morph, pair_scratch, wall_scratch):
+    # _advance_spheres' loop with the general pair sweep
+    done = 0
+    failures = 0.0
+    forces_due = start != START_NEW
+    while True:
+        if not forces_due:
+            if done == max_steps:
+                break
+            if _begin(n_owned, position, velocity, quaternion, angular_momentum, force,
+                      torque, inv_mass, inv_inertia, predicted_velocity,
+                      predicted_angular_velocity, position_at_build, gravity, dt, half_skin):
+                return done, True, failures
+        forces_due = False
+        _clear_forces(force, torque, quaternion, body_rot, pair_stats, wall_stats)
+        _pair_sweep(pairs, position, body_rot, predicted_velocity, predicted_angular_velocity,
+                    body_mass, body_material, elem_params, elem_offset, elem_rot,
+                    elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
+                    elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
+                    pair_history_floats, pair_history_ints, tolerance, max_iterations,
+                    morph_steps, distance_min_blockiness, dt, clip_attraction, force,
+                    torque, pair_stats, n_owned, with_tangential, with_rolling, work,
+                    system, morph, pair_scratch)
+        _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
+                    predicted_angular_velocity, body_mass, body_material, elem_params,
+                    elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere,
+                    wall_point, wall_normal, wall_e_star, wall_interaction,
+                    wall_history_floats, wall_history_ints, dt, clip_attraction, force,
+                    torque, wall_stats, with_tangential, with_rolling, wall_scratch)
+        failures += pair_stats[STAT_FAILURES]
+        if start == START_FORCES:
+            return 0, False, failures
+        done += 1
+        if _end(n_owned, velocity, angular_momentum, force, torque, inv_mass, gravity,
+                0.5 * dt, pair_stats, wall_stats, max_overlap_ratio):
+            break
+    return done, False, failures
+
+
+def select_advance(elem_params: np.ndarray):
+    """The step kernel for a scene's element table: advance_spheres when every element is
+    a sphere, else advance_general (which compiles the Newton solvers)."""
+    from pardem.contact.narrow import all_spheres
+
+    return advance_spheres if all_spheres(elem_params) else advance_general

@@ -1,0 +1,39 @@
+"""Rotation helpers (dynamics.rotation): the small-angle cosine and sine."""
+import numpy as np
+from numba import njit
+
+from pardem.dynamics.rotation import SMALL_ANGLE, cos_sin
+
+
+@njit
+def _cos_sin_all(angles, out):
+    for k in range(angles.shape[0]):
+        out[k, 0], out[k, 1] = cos_sin(angles[k])
+
+
+def _evaluate(angles):
+    out = np.empty((len(angles), 2))
+    _cos_sin_all(angles, out)
+    return out
+
+
+def test_small_angle_polynomials_agree_with_the_library_to_an_ulp():
+    rng = np.random.default_rng(7)
+    angles = np.concatenate([rng.uniform(-SMALL_ANGLE, SMALL_ANGLE, 20000),
+                             SMALL_ANGLE * np.logspace(-12, 0, 200),
+                             [0.0, SMALL_ANGLE, -SMALL_ANGLE, 1e-300]])
+    out = _evaluate(angles)
+    cos_ulps = np.abs(out[:, 0] - np.cos(angles)) / np.spacing(np.cos(angles))
+    sin_ulps = np.abs(out[:, 1] - np.sin(angles)) / np.spacing(np.abs(np.sin(angles)) + 1e-320)
+    assert cos_ulps.max() <= 1.0
+    assert sin_ulps.max() <= 1.0
+    assert np.mean(cos_ulps == 0.0) > 0.9 and np.mean(sin_ulps == 0.0) > 0.8
+    # sin^2 + cos^2 = 1 to round-off: the turns stay rotations
+    assert np.abs(out[:, 0] ** 2 + out[:, 1] ** 2 - 1.0).max() < 4e-16
+
+
+def test_large_angles_take_the_library_values():
+    angles = np.array([SMALL_ANGLE * 1.0001, -0.5, 2.0, 100.0])
+    out = _evaluate(angles)
+    np.testing.assert_array_equal(out[:, 0], np.cos(angles))
+    np.testing.assert_array_equal(out[:, 1], np.sin(angles))

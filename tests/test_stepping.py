@@ -1,0 +1,60 @@
+"""The fused step kernels (pardem.stepping): the same trajectory however the steps are
+grouped into kernel calls, rebuilds inside a call included."""
+import numpy as np
+import pytest
+
+from pardem.scene import parse_scene
+from pardem.simulation import Simulation
+
+BED = """
+[simulation]
+dt = 2e-5
+steps = 1
+gravity = [0.0, 0.0, -9.81]
+[shapes.grain]
+kind = "superquadric"
+semi_axes = [1.0, 1.0, 1.5]
+blockiness = [{n}, {n}]
+equal_volume_diameter = 0.005
+[[insert]]
+shape = "grain"
+count = 40
+region = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.04]]
+seed = 5
+[container]
+box = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.05]]
+"""
+
+
+def _state(sim):
+    b = sim.bodies
+    return np.concatenate([b.position.ravel(), b.quaternion.ravel(), b.velocity.ravel(),
+                           b.angular_momentum.ravel(), b.force.ravel(), b.torque.ravel(),
+                           sim.pair_history.floats.ravel()])
+
+
+@pytest.mark.parametrize("blockiness", [2.0, 4.0])  # the sphere and the general kernel
+def test_fused_steps_follow_the_per_phase_steps_bit_for_bit(blockiness):
+    scene = parse_scene(BED.format(n=blockiness))
+    fused = Simulation(scene)
+    phases = Simulation(scene)
+    phases.phase_timings = True
+    for count in (1, 7, 250, 1000, 1742):  # chunks across health checks and rebuilds
+        fused.step(count)
+        phases.step(count)
+    assert fused.step_index == phases.step_index == 3000
+    assert fused.stats.rebuilds == phases.stats.rebuilds > 10  # rebuilds inside calls
+    assert fused.stats.contacts == phases.stats.contacts > 0
+    assert fused.stats.total_solver_failures == phases.stats.total_solver_failures
+    np.testing.assert_array_equal(_state(fused), _state(phases))
+    assert fused.time == phases.time == pytest.approx(3000 * 2e-5)
+
+
+def test_one_call_and_many_calls_give_the_same_run():
+    scene = parse_scene(BED.format(n=2.0))
+    whole = Simulation(scene)
+    whole.step(2000)
+    pieces = Simulation(scene)
+    for _ in range(2000):
+        pieces.step(1)
+    np.testing.assert_array_equal(_state(whole), _state(pieces))
