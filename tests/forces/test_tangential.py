@@ -71,3 +71,17 @@ def test_projection_keeps_length_and_tangency():
     hist = np.array([0.0, 0.0, 2.0])
     project_history(hist, np.array([0.0, 0.0, 1.0]))
     assert np.all(hist == 0.0)
+
+
+def test_a_sliding_spring_has_no_damping():
+    """At the cap (z = 1) the damping factor sqrt(1 - z) is exactly zero, for any
+    rounding of the cap's length: the force is mu F_n^e against the spring."""
+    f_e = hertz_elastic_force(DELTA, E_STAR, R_STAR)
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        d_max = max_tangential_displacement(MU, SLIP, DELTA * rng.uniform(0.5, 2.0))
+        hist = np.zeros(3)
+        length = advance_history(hist, 0.0, 1.0, 0.0, 2.0 * d_max, d_max)  # capped
+        f = tangential_force(hist, length, 0.0, 0.3, 0.0, f_e, f_e, M_STAR, MU, 0.3, d_max)
+        assert f[0] == 0.0 and f[2] == 0.0
+        assert abs(f[1] / (-MU * f_e) - 1.0) < 1e-15

@@ -73,24 +73,28 @@ def advance_history(history, vt_x, vt_y, vt_z, dt, delta_t_max):
 @kernel(inline="always")
 def tangential_force(history, history_length, vt_x, vt_y, vt_z, elastic_normal,
                      total_normal, m_star, mu_s, c_t, delta_t_max):
-    """Tangential force on j (Eqs. 16-17 as in the module docstring) as (fx, fy, fz)."""
+    """Tangential force on j (Eqs. 16-17 as in the module docstring) as (fx, fy, fz).
+
+    Written for latency: this law is a chain of divisions and square roots that cannot
+    overlap (benchmarks/README.md, "Fused steps"), so the reciprocals come first, off
+    the chain, and the Coulomb cap compares squares (a root only when the contact
+    slides)."""
     if delta_t_max <= 0.0:
         return 0.0, 0.0, 0.0
-    z = min(history_length / delta_t_max, 1.0)
-    remaining = 1.0 - z
-    fx, fy, fz = 0.0, 0.0, 0.0
-    if history_length > 0.0:
-        elastic = mu_s * elastic_normal * (1.0 - remaining * np.sqrt(remaining))
-        scale = -elastic / history_length
-        fx, fy, fz = scale * history[0], scale * history[1], scale * history[2]
-    damping = c_t * np.sqrt(6.0 * mu_s * m_star * elastic_normal * np.sqrt(remaining)
-                            / delta_t_max)
-    fx -= damping * vt_x
-    fy -= damping * vt_y
-    fz -= damping * vt_z
-    magnitude = np.sqrt(fx * fx + fy * fy + fz * fz)
+    inverse_max = 1.0 / delta_t_max
+    inverse_length = 1.0 / history_length if history_length > 0.0 else 0.0
+    # 1 - z, exactly 0 for a capped (sliding) spring: length * (1 / max) may round below 1
+    remaining = (max(1.0 - history_length * inverse_max, 0.0)
+                 if history_length < delta_t_max else 0.0)
+    root = np.sqrt(remaining)
+    scale = -mu_s * elastic_normal * (1.0 - remaining * root) * inverse_length
+    damping = c_t * np.sqrt(6.0 * mu_s * m_star * elastic_normal * root * inverse_max)
+    fx = scale * history[0] - damping * vt_x
+    fy = scale * history[1] - damping * vt_y
+    fz = scale * history[2] - damping * vt_z
+    magnitude2 = fx * fx + fy * fy + fz * fz
     limit = mu_s * abs(total_normal)
-    if magnitude > limit:
-        scale = limit / magnitude
-        fx, fy, fz = fx * scale, fy * scale, fz * scale
+    if magnitude2 > limit * limit:
+        cap = limit / np.sqrt(magnitude2)
+        fx, fy, fz = fx * cap, fy * cap, fz * cap
     return fx, fy, fz
