@@ -1,8 +1,8 @@
-"""Rotation helpers (dynamics.rotation): the small-angle cosine and sine."""
+"""Rotation helpers (dynamics.rotation): the small-angle cosine and sine, renormalization."""
 import numpy as np
 from numba import njit
 
-from pardem.dynamics.rotation import SMALL_ANGLE, cos_sin
+from pardem.dynamics.rotation import SMALL_ANGLE, cos_sin, quat_renormalize
 
 
 @njit
@@ -37,3 +37,23 @@ def test_large_angles_take_the_library_values():
     out = _evaluate(angles)
     np.testing.assert_array_equal(out[:, 0], np.cos(angles))
     np.testing.assert_array_equal(out[:, 1], np.sin(angles))
+
+
+@njit
+def _renormalize_all(quaternions):
+    for k in range(quaternions.shape[0]):
+        quat_renormalize(quaternions[k])
+
+
+def test_renormalization_brings_near_unit_quaternions_to_unit_length():
+    rng = np.random.default_rng(3)
+    q = rng.standard_normal((5000, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    q *= 1.0 + rng.uniform(-1e-9, 1e-9, (5000, 1))  # far more drift than a step makes
+    direction = q / np.linalg.norm(q, axis=1)[:, None]
+    _renormalize_all(q)
+    assert np.abs(np.einsum("ij,ij->i", q, q) - 1.0).max() < 5e-16
+    np.testing.assert_allclose(q, direction, rtol=0, atol=1e-15)  # only the length changed
+    far = np.array([[2.0, 0.0, 0.0, 0.0], [0.1, 0.1, 0.1, 0.1]])  # not near unit: divides
+    _renormalize_all(far)
+    np.testing.assert_allclose(far, [[1.0, 0, 0, 0], [0.5, 0.5, 0.5, 0.5]], rtol=1e-15)

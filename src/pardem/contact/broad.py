@@ -271,17 +271,19 @@ def _needs_rebuild(position, position_at_build, quaternion, quaternion_at_build,
         for d in range(3):
             diff = position[i, d] - position_at_build[i, d]
             moved2 += diff * diff
-        moved = np.sqrt(moved2)
-        if with_rotation:
-            # |R - R0| applied to an offset r moves it by at most 2 sin(theta/2) |r|,
-            # and 2 sin(theta/2) = 2 |vector part of q conj(q0)|.
-            w0, x0, y0, z0 = quaternion_at_build[i, 0], quaternion_at_build[i, 1], \
-                quaternion_at_build[i, 2], quaternion_at_build[i, 3]
-            w, x, y, z = quaternion[i, 0], quaternion[i, 1], quaternion[i, 2], quaternion[i, 3]
-            vx = -w * x0 + x * w0 - y * z0 + z * y0
-            vy = -w * y0 + y * w0 - z * x0 + x * z0
-            vz = -w * z0 + z * w0 - x * y0 + y * x0
-            moved += 2.0 * np.sqrt(vx * vx + vy * vy + vz * vz) * offset_reach[i]
+        if not with_rotation:
+            if moved2 > half_skin * half_skin:  # no root needed
+                return True
+            continue
+        # |R - R0| applied to an offset r moves it by at most 2 sin(theta/2) |r|,
+        # and 2 sin(theta/2) = 2 |vector part of q conj(q0)|.
+        w0, x0, y0, z0 = quaternion_at_build[i, 0], quaternion_at_build[i, 1], \
+            quaternion_at_build[i, 2], quaternion_at_build[i, 3]
+        w, x, y, z = quaternion[i, 0], quaternion[i, 1], quaternion[i, 2], quaternion[i, 3]
+        vx = -w * x0 + x * w0 - y * z0 + z * y0
+        vy = -w * y0 + y * w0 - z * x0 + x * z0
+        vz = -w * z0 + z * w0 - x * y0 + y * x0
+        moved = np.sqrt(moved2) + 2.0 * np.sqrt(vx * vx + vy * vy + vz * vz) * offset_reach[i]
         if moved > half_skin:
             return True
     return False

@@ -28,7 +28,7 @@ import numpy as np
 
 from pardem.jit import kernel
 from pardem.dynamics.rotation import (cos_sin, quat_multiply, quat_multiply_conjugate,
-                                      quat_normalize, quat_rotate_inverse_xyz,
+                                      quat_renormalize, quat_rotate_inverse_xyz,
                                       quat_rotate_xyz, quat_turn_about_own_axis)
 
 
@@ -65,7 +65,7 @@ def rotate_free(q, angular_momentum, inv_inertia, dt):
     l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 0, dt)
     l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 1, half)
     l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 2, half)
-    quat_normalize(q)
+    quat_renormalize(q)
 
 
 # Moments equal to this relative tolerance count as a spherical top: the rotation
@@ -100,7 +100,7 @@ def rotate_spherical_top(q, angular_momentum, inv_moment, dt):
     q[1] = c * x + ax * w + ay * z - az * y
     q[2] = c * y - ax * z + ay * w + az * x
     q[3] = c * z + ax * y - ay * x + az * w
-    quat_normalize(q)
+    quat_renormalize(q)
 
 
 @kernel

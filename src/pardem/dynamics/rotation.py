@@ -46,6 +46,26 @@ def quat_normalize(q):
     q[3] *= inv_norm
 
 
+# Beyond this |q|^2 - 1, quat_renormalize divides by the norm.
+RENORMALIZE_TOLERANCE = 1e-8
+
+
+@kernel(inline="always")
+def quat_renormalize(q):
+    """quat_normalize for a q that is a unit quaternion to round-off (as after exact
+    turns): one Newton step for 1 / |q|, q *= (3 - |q|^2) / 2, leaves | |q|^2 - 1 | at
+    O((|q|^2 - 1)^2), i.e. at round-off, with no root or division."""
+    norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+    if abs(norm2 - 1.0) > RENORMALIZE_TOLERANCE:
+        quat_normalize(q)
+        return
+    scale = 0.5 * (3.0 - norm2)
+    q[0] *= scale
+    q[1] *= scale
+    q[2] *= scale
+    q[3] *= scale
+
+
 @kernel(inline="always")
 def quat_rotate_xyz(q, vx, vy, vz):
     """R(q) (vx, vy, vz) as a tuple; v' = v + 2 w (u x v) + 2 u x (u x v), u = q_vec."""
