@@ -57,5 +57,5 @@ def test_hot_sweeps_are_kernels():
     from pardem.forces import sweep
     from pardem import stepping
     for loop in (sweep._pair_sweep, sweep._sphere_pair_sweep, sweep._wall_sweep,
-                 stepping._advance_spheres, stepping._advance_general):
+                 stepping.advance_spheres, stepping.advance_general):
         assert loop.targetoptions.get("_nrt") is False

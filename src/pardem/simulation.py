@@ -36,7 +36,7 @@ from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, begin_step,
-                             select_advance)
+                             scratch_arrays, select_advance)
 from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
@@ -179,6 +179,7 @@ class Simulation:
         self.elements = PrincipalElementTable.from_table(self.table)
         # a scene of spheres never compiles the Newton solvers (stepping, forces.sweep)
         self._advance = select_advance(self.elements.elem_params)
+        self._scratch = scratch_arrays()
         # On one rank the steps between two rebuilds run in one kernel call, whose time
         # counts as "forces"; True splits every step into its phases (K ranks always do).
         self.phase_timings = False
@@ -381,7 +382,7 @@ class Simulation:
                 self.tolerance, self.max_iterations, self.morph_steps,
                 self.distance_min_blockiness, self.with_tangential, self.with_rolling,
                 CLIP_NORMAL_FORCE, self.gravity, self.dt, 0.5 * self.skin,
-                MAX_OVERLAP_FRACTION)
+                MAX_OVERLAP_FRACTION) + self._scratch
 
     def _run_kernel(self, max_steps: int, start: int) -> tuple[int, bool]:
         """One call of the step kernel; books its time under "forces", takes its

@@ -13,12 +13,11 @@ the step (benchmarks/README.md, "Fused steps"). On K ranks each step is `begin_s
 the ghost refresh (MPI, in Python), then `advance_*(1, START_FINISH, ...)`.
 
 The two variants differ only in the pair sweep they call (forces.sweep): the sphere one
-never compiles a Newton solver. Both take the same arguments (`Simulation._step_args`).
+never compiles a Newton solver. Both take the same arguments (`Simulation._kernel_args`).
 The arithmetic is the per-phase kernels' (dynamics.integrator, forces.sweep), so the
 trajectory is the same bit for bit however the steps are grouped into calls.
 """
 import numpy as np
-from numba import njit
 
 from pardem.contact.broad import moved_beyond
 from pardem.contact.narrow import WORK_ROWS
@@ -87,45 +86,23 @@ def _end(n_owned, velocity, angular_momentum, force, torque, inv_mass, gravity, 
                wall_stats[STAT_MAX_OVERLAP_RATIO]) > max_overlap_ratio
 
 
-@njit(cache=True)
-def advance_spheres(max_steps, start, n_owned, position, velocity, quaternion,
-                    angular_momentum, force, torque, inv_mass, inv_inertia, body_mass,
-                    body_material, predicted_velocity, predicted_angular_velocity,
-                    position_at_build, body_rot, elem_params, elem_offset, elem_rot,
-                    elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
-                    elem_centred_sphere, pairs, pair_history_floats, pair_history_ints,
-                    pair_e_star, pair_interaction, use_gap, pair_stats, wall_candidates,
-                    wall_history_floats, wall_history_ints, wall_point, wall_normal,
-                    wall_e_star, wall_interaction, wall_stats, tolerance, max_iterations,
-                    morph_steps, distance_min_blockiness, with_tangential, with_rolling,
-                    clip_attraction, gravity, dt, half_skin, max_overlap_ratio):
-    """Up to max_steps steps of a scene whose elements are all spheres
-    (forces.sweep.pair_sweep_spheres' kernel; the solver settings are unused). Returns
-    (steps completed, rebuild pending, solver failures summed over the steps)."""
-    return _advance_spheres(
-        max_steps, start, n_owned, position, velocity, quaternion, angular_momentum, force,
-        torque, inv_mass, inv_inertia, body_mass, body_material, predicted_velocity,
-        predicted_angular_velocity, position_at_build, body_rot, elem_params, elem_offset,
-        elem_rot, elem_equal_radius, elem_reach, elem_centred_sphere, pairs,
-        pair_history_floats, pair_history_ints, pair_e_star, pair_interaction, use_gap,
-        pair_stats, wall_candidates, wall_history_floats, wall_history_ints, wall_point,
-        wall_normal, wall_e_star, wall_interaction, wall_stats, with_tangential,
-        with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
-        np.zeros((SPHERE_SCRATCH_ROWS, 3)), np.zeros((WALL_SCRATCH_ROWS, 3)))
-
-
 @kernel
-def _advance_spheres(max_steps, start, n_owned, position, velocity, quaternion,
-                     angular_momentum, force, torque, inv_mass, inv_inertia, body_mass,
-                     body_material, predicted_velocity, predicted_angular_velocity,
-                     position_at_build, body_rot, elem_params, elem_offset, elem_rot,
-                     elem_equal_radius, elem_reach, elem_centred_sphere, pairs,
-                     pair_history_floats, pair_history_ints, pair_e_star, pair_interaction,
-                     use_gap, pair_stats, wall_candidates, wall_history_floats,
-                     wall_history_ints, wall_point, wall_normal, wall_e_star,
-                     wall_interaction, wall_stats, with_tangential, with_rolling,
-                     clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
-                     pair_scratch, wall_scratch):
+def advance_spheres(max_steps, start, n_owned, position, velocity, quaternion, angular_momentum,
+                    force, torque, inv_mass, inv_inertia, body_mass, body_material,
+                    predicted_velocity, predicted_angular_velocity, position_at_build,
+                    body_rot, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                    elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, pairs,
+                    pair_history_floats, pair_history_ints, pair_e_star, pair_interaction,
+                    use_gap, pair_stats, wall_candidates, wall_history_floats,
+                    wall_history_ints, wall_point, wall_normal, wall_e_star,
+                    wall_interaction, wall_stats, tolerance, max_iterations, morph_steps,
+                    distance_min_blockiness, with_tangential, with_rolling, clip_attraction,
+                    gravity, dt, half_skin, max_overlap_ratio, work, system, morph,
+                    pair_scratch, wall_scratch):
+    """Up to max_steps steps of a scene whose elements are all spheres (forces.sweep's
+    _sphere_pair_sweep: the solver settings and work, system, morph are unused).
+    Returns (steps completed, rebuild pending, solver failures summed over the steps).
+    work, system, morph, pair_scratch, wall_scratch: scratch arrays (`scratch_arrays`)."""
     done = 0
     failures = 0.0
     forces_due = start != START_NEW
@@ -162,48 +139,21 @@ def _advance_spheres(max_steps, start, n_owned, position, velocity, quaternion,
     return done, False, failures
 
 
-@njit(cache=True)
-def advance_general(max_steps, start, n_owned, position, velocity, quaternion,
-                    angular_momentum, force, torque, inv_mass, inv_inertia, body_mass,
-                    body_material, predicted_velocity, predicted_angular_velocity,
-                    position_at_build, body_rot, elem_params, elem_offset, elem_rot,
-                    elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
-                    elem_centred_sphere, pairs, pair_history_floats, pair_history_ints,
-                    pair_e_star, pair_interaction, use_gap, pair_stats, wall_candidates,
-                    wall_history_floats, wall_history_ints, wall_point, wall_normal,
-                    wall_e_star, wall_interaction, wall_stats, tolerance, max_iterations,
-                    morph_steps, distance_min_blockiness, with_tangential, with_rolling,
-                    clip_attraction, gravity, dt, half_skin, max_overlap_ratio):
-    """advance_spheres for any scene (forces.sweep.pair_sweep's kernel: box test,
-    midway-point solve)."""
-    return _advance_general(
-        max_steps, start, n_owned, position, velocity, quaternion, angular_momentum, force,
-        torque, inv_mass, inv_inertia, body_mass, body_material, predicted_velocity,
-        predicted_angular_velocity, position_at_build, body_rot, elem_params, elem_offset,
-        elem_rot, elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
-        elem_centred_sphere, pairs, pair_history_floats, pair_history_ints, pair_e_star,
-        pair_interaction, use_gap, pair_stats, wall_candidates, wall_history_floats,
-        wall_history_ints, wall_point, wall_normal, wall_e_star, wall_interaction,
-        wall_stats, tolerance, max_iterations, morph_steps, distance_min_blockiness,
-        with_tangential, with_rolling, clip_attraction, gravity, dt, half_skin,
-        max_overlap_ratio, np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
-        np.zeros((PAIR_SCRATCH_ROWS, 3)), np.zeros((WALL_SCRATCH_ROWS, 3)))
-
-
 @kernel
-def _advance_general(max_steps, start, n_owned, position, velocity, quaternion,
-                     angular_momentum, force, torque, inv_mass, inv_inertia, body_mass,
-                     body_material, predicted_velocity, predicted_angular_velocity,
-                     position_at_build, body_rot, elem_params, elem_offset, elem_rot,
-                     elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
-                     elem_centred_sphere, pairs, pair_history_floats, pair_history_ints,
-                     pair_e_star, pair_interaction, use_gap, pair_stats, wall_candidates,
-                     wall_history_floats, wall_history_ints, wall_point, wall_normal,
-                     wall_e_star, wall_interaction, wall_stats, tolerance, max_iterations,
-                     morph_steps, distance_min_blockiness, with_tangential, with_rolling,
-                     clip_attraction, gravity, dt, half_skin, max_overlap_ratio, work,
-                     system, morph, pair_scratch, wall_scratch):
-    # _advance_spheres' loop with the general pair sweep
+def advance_general(max_steps, start, n_owned, position, velocity, quaternion, angular_momentum,
+                    force, torque, inv_mass, inv_inertia, body_mass, body_material,
+                    predicted_velocity, predicted_angular_velocity, position_at_build,
+                    body_rot, elem_params, elem_offset, elem_rot, elem_equal_radius,
+                    elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, pairs,
+                    pair_history_floats, pair_history_ints, pair_e_star, pair_interaction,
+                    use_gap, pair_stats, wall_candidates, wall_history_floats,
+                    wall_history_ints, wall_point, wall_normal, wall_e_star,
+                    wall_interaction, wall_stats, tolerance, max_iterations, morph_steps,
+                    distance_min_blockiness, with_tangential, with_rolling, clip_attraction,
+                    gravity, dt, half_skin, max_overlap_ratio, work, system, morph,
+                    pair_scratch, wall_scratch):
+    """advance_spheres for any scene (forces.sweep's _pair_sweep: box test, midway-point
+    solve)."""
     done = 0
     failures = 0.0
     forces_due = start != START_NEW
@@ -239,6 +189,17 @@ def _advance_general(max_steps, start, n_owned, position, velocity, quaternion,
                 0.5 * dt, pair_stats, wall_stats, max_overlap_ratio):
             break
     return done, False, failures
+
+
+def scratch_arrays() -> tuple[np.ndarray, ...]:
+    """The step kernels' last five arguments: the narrow-phase workspaces (work, system,
+    morph) and one pair's and one wall contact's poses and vectors. Allocated by the
+    caller, once: a kernel runs without reference counting and cannot allocate, and an
+    allocating wrapper around it would be one more level of linked code to optimise
+    at every cold start (benchmarks/README.md, "Start-up")."""
+    return (np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
+            np.zeros((max(PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS), 3)),
+            np.zeros((WALL_SCRATCH_ROWS, 3)))
 
 
 def select_advance(elem_params: np.ndarray):
