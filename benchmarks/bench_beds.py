@@ -46,8 +46,9 @@ def scene_with(shape_text: str):
                        str(POUR))
 
 
-def run(name: str, steps: int, window: int) -> None:
+def run(name: str, steps: int, window: int, phases: bool) -> None:
     sim = Simulation(scene_with(SHAPES[name]))
+    sim.phase_timings = phases
     n = len(sim.bodies)
     started = time.perf_counter()
     sim.step(steps - window)
@@ -75,13 +76,17 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=30000)
     parser.add_argument("--window", type=int, default=5000)
     parser.add_argument("--only", nargs="*", choices=list(SHAPES), metavar="NAME")
+    parser.add_argument("--phases", action="store_true",
+                        help="split every step into its kernel calls to time each phase "
+                        "(slower); by default one rank runs the steps between two rebuilds "
+                        "in one call, booked as forces")
     args = parser.parse_args()
     print(f"{args.steps} steps of the 1500-grain pour; figures over the last {args.window}")
     print("| grain | M particle-steps/s | M contacts/s | contacts (pairs + walls) | "
           "iterations per solve | neighbours | forces | integration | Python + rest | wall |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name in args.only or SHAPES:
-        run(name, args.steps, args.window)
+        run(name, args.steps, args.window, args.phases)
 
 
 if __name__ == "__main__":

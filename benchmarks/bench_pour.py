@@ -1,13 +1,15 @@
 """One-rank throughput of the seed's pour (issue 4): 1500 grains poured into the 60 mm
 box at dt = 1e-5 s (runs/bench/pour_*.toml), with the share of each phase.
 
-    .venv/bin/python benchmarks/bench_pour.py [superquadric|sphere] [--steps N] [--window W]
+    .venv/bin/python benchmarks/bench_pour.py [superquadric|sphere] [--steps N] [--window W] [--phases]
 
 Runs N steps (default: the scene's 100,000) and prints, every W steps, the throughput
 of that window in particle-steps/s, the contact count and the phase shares: neighbour
 lists (cell list + element-pair expansion + history merge), contacts and forces (the
 fused OBB + midway-point + force-law kernel), integration, and Python overhead (the
-rest of the step loop). No frames are written.
+rest of the step loop). No frames are written. One rank runs the steps between two
+rebuilds in one kernel call (pardem.stepping), whose time counts as forces: --phases
+splits each step into its calls so that integration and Python show apart (slower).
 """
 import argparse
 import pathlib
@@ -24,10 +26,13 @@ def main() -> None:
     parser.add_argument("kind", nargs="?", default="superquadric", choices=["superquadric", "sphere"])
     parser.add_argument("--steps", type=int, default=None)
     parser.add_argument("--window", type=int, default=5000)
+    parser.add_argument("--phases", action="store_true",
+                        help="split every step into its kernel calls to time each phase (slower); by default one rank runs the steps between two rebuilds in one call, booked as forces")
     args = parser.parse_args()
     scene = load_scene(HERE.parent / "runs" / "bench" / f"pour_{args.kind}.toml")
     started = time.perf_counter()
     sim = Simulation(scene)
+    sim.phase_timings = args.phases
     setup = time.perf_counter() - started
     steps = args.steps or scene.simulation.steps
     n = len(sim.bodies)

@@ -24,12 +24,15 @@ def main() -> None:
     parser.add_argument("scene")
     parser.add_argument("--settle", type=int, default=30000)
     parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--phases", action="store_true",
+                        help="split every step into its kernel calls to time each phase (slower); by default one rank runs the steps between two rebuilds in one call, booked as forces")
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
     scene = load_scene(args.scene)
     sim = Simulation.from_checkpoint(scene, settled_checkpoint(scene, args.scene, args.settle, comm),
                                      comm=comm)
     sim.step(10)  # compile, first rebuild
+    sim.phase_timings = args.phases
     sim.balance()  # as a run does every balance_every (the checkpoint's slabs may be from another rank count)
     before = dict(sim.timings)
     bytes_before = sim.domain.bytes_exchanged

@@ -1,11 +1,12 @@
 """One-rank step time of a settled bed, median over repeats, with the phase shares and
 the solver's work (issues 3, 4, 8): the figure to compare kernel changes by.
 
-    .venv/bin/python benchmarks/bench_settled.py SCENE.toml [--settle 30000] [--steps 1000] [--repeat 3]
+    .venv/bin/python benchmarks/bench_settled.py SCENE.toml [--settle 30000] [--steps 1000] [--repeat 3] [--phases]
 
 The bed is settled once (--settle steps from the scene's insertion) and kept as
 /tmp/<scene>.settled<N>.restart.h5 (the checkpoint bench_scaling.py uses too); every call
-restarts from it, so two source trees time the same dense state:
+restarts from it, so two source trees time the same dense state (--phases: the
+per-phase shares, from one kernel call per phase; slower):
 
     PYTHONPATH=/path/to/other/checkout/src .venv/bin/python benchmarks/bench_settled.py ...
 """
@@ -25,10 +26,13 @@ def main() -> None:
     parser.add_argument("--settle", type=int, default=30000)
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--phases", action="store_true",
+                        help="split every step into its kernel calls to time each phase (slower); by default one rank runs the steps between two rebuilds in one call, booked as forces")
     args = parser.parse_args()
     scene = load_scene(args.scene)
     sim = Simulation.from_checkpoint(scene, settled_checkpoint(scene, args.scene, args.settle))
     sim.step(20)  # compile (or load the cache), first rebuild
+    sim.phase_timings = args.phases
     runs = []
     for _ in range(args.repeat):
         before = dict(sim.timings)

@@ -49,6 +49,7 @@ run stress "$py" stress_narrow.py "${stress[@]}"
 run broad "$py" bench_broad.py
 run timestep "$py" bench_timestep.py
 run settled "$py" bench_settled.py "$pour"
+run settled-phases "$py" bench_settled.py "$pour" --phases
 run specialise "$py" bench_specialise.py "$pour"
 run precision "$py" bench_precision.py "$pour" "${precision[@]}"
 run beds "$py" bench_beds.py "${beds[@]}"
