@@ -367,8 +367,10 @@ class Simulation:
         `start`: gathered at each call, so they follow a rebuild or a changed setting."""
         b = self.bodies
         e = self.elements
-        if self._body_rot.shape[0] != len(b):
-            self._body_rot = np.empty((len(b), 3, 3))
+        # bodies whose elements are all centred spheres are never posed: no matrices
+        rows = len(b) if not e.elem_centred_sphere.all() else 0
+        if self._body_rot.shape[0] != rows:
+            self._body_rot = np.empty((rows, 3, 3))
         return (int(b.n_owned), b.position, b.velocity, b.quaternion, b.angular_momentum,
                 b.force, b.torque, b.inv_mass, b.inv_inertia, b.mass, b.material,
                 b.predicted_velocity, b.predicted_angular_velocity, b.position_at_build,

@@ -64,12 +64,14 @@ def begin_step(n_owned, position, velocity, quaternion, angular_momentum, force,
 @kernel(inline="always")
 def _clear_forces(force, torque, quaternion, body_rot, pair_stats, wall_stats):
     """Before a force evaluation: zero forces and torques of every row (ghosts too: a
-    ghost's are discarded), the bodies' rotation matrices, fresh counters."""
+    ghost's are discarded), the bodies' rotation matrices (none when body_rot has no
+    rows: a scene of centred spheres), fresh counters."""
     for b in range(force.shape[0]):
         for d in range(3):
             force[b, d] = 0.0
             torque[b, d] = 0.0
-    quats_to_matrices(quaternion, body_rot)
+    if body_rot.shape[0]:
+        quats_to_matrices(quaternion, body_rot)
     reset_stats(pair_stats)
     reset_stats(wall_stats)
 
