@@ -85,3 +85,23 @@ def test_a_sliding_spring_has_no_damping():
         f = tangential_force(hist, length, 0.0, 0.3, 0.0, f_e, f_e, M_STAR, MU, 0.3, d_max)
         assert f[0] == 0.0 and f[2] == 0.0
         assert abs(f[1] / (-MU * f_e) - 1.0) < 1e-15
+
+
+def test_small_tilt_series_keeps_the_length_to_round_off():
+    """Below SMALL_TILT the rescale is a series: the same vector as the exact formula
+    to round-off, for tilts from 1e-12 up to the threshold."""
+    from pardem.forces.tangential import SMALL_TILT
+    rng = np.random.default_rng(9)
+    for tilt in np.concatenate([np.logspace(-12, np.log10(SMALL_TILT) - 1e-9, 60), [0.0]]):
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        tangent = rng.normal(size=3)
+        tangent -= (tangent @ n) * n
+        tangent /= np.linalg.norm(tangent)
+        length = rng.uniform(1e-7, 1e-4)
+        hist = length * (np.sqrt(1.0 - tilt) * tangent + np.sqrt(tilt) * n)
+        exact = hist - (hist @ n) * n
+        exact *= np.linalg.norm(hist) / np.linalg.norm(exact)
+        project_history(hist, n)
+        np.testing.assert_allclose(hist, exact, rtol=0, atol=4e-16 * length)
+        assert abs(np.linalg.norm(hist) / length - 1.0) < 1e-15  # a few ulp

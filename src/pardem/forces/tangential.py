@@ -29,25 +29,41 @@ def max_tangential_displacement(mu_s, slip_ratio, delta_n):
     return mu_s * slip_ratio * delta_n
 
 
+# Below this (h . n)^2 / |h|^2 (the normal turned by less than 0.01 rad since the spring
+# was stored: every step of a contact but its first few) project_history rescales by a
+# series; its truncation error, 35/128 a^4, is below 3e-17.
+SMALL_TILT = 1e-4
+
+
 @kernel(inline="always")
 def project_history(history, normal):
     """Turn delta_t into the plane normal to the (unit) current normal, keeping its
     length (in place); a history parallel to the normal has no tangent direction and is
-    reset to zero."""
+    reset to zero.
+
+    The rescale |h| / |h_t| = (1 - a)^(-1/2), a = (h . n)^2 / |h|^2, is the series
+    1 + a/2 + 3a^2/8 + 5a^3/16 for a < SMALL_TILT: 1 / |h|^2 depends on the stored spring
+    only, so no division or root waits on this step's normal (the law is latency-bound,
+    tangential_force)."""
     length2 = history[0] * history[0] + history[1] * history[1] + history[2] * history[2]
     if length2 == 0.0:
         return
+    inverse_length2 = 1.0 / length2
     along = history[0] * normal[0] + history[1] * normal[1] + history[2] * normal[2]
     tx = history[0] - along * normal[0]
     ty = history[1] - along * normal[1]
     tz = history[2] - along * normal[2]
-    projected2 = tx * tx + ty * ty + tz * tz
-    if projected2 == 0.0:
-        history[0] = 0.0
-        history[1] = 0.0
-        history[2] = 0.0
-        return
-    scale = np.sqrt(length2 / projected2)
+    tilt = along * along * inverse_length2
+    if tilt < SMALL_TILT:
+        scale = 1.0 + tilt * (0.5 + tilt * (0.375 + tilt * 0.3125))
+    else:
+        projected2 = tx * tx + ty * ty + tz * tz
+        if projected2 == 0.0:
+            history[0] = 0.0
+            history[1] = 0.0
+            history[2] = 0.0
+            return
+        scale = np.sqrt(length2 / projected2)
     history[0] = tx * scale
     history[1] = ty * scale
     history[2] = tz * scale
