@@ -167,12 +167,19 @@ def pose_element_box(body_rot, position, elem_rot, offset, box_lo, box_hi, rot_o
                      centre_out, half_out):
     """World axes, origin, box centre and half extents of one element."""
     pose_element(body_rot, position, elem_rot, offset, rot_out, origin_out)
+    box_in_world(rot_out, origin_out, box_lo, box_hi, centre_out, half_out)
+
+
+@kernel(inline="always")
+def box_in_world(rot, origin, box_lo, box_hi, centre_out, half_out):
+    """World centre and half extents of an element's own-frame box [box_lo, box_hi],
+    the element posed at origin with axes rot."""
     for d in range(3):
         half_out[d] = 0.5 * (box_hi[d] - box_lo[d])
     for d in range(3):
-        centre_out[d] = origin_out[d]
+        centre_out[d] = origin[d]
         for c in range(3):
-            centre_out[d] += rot_out[d, c] * 0.5 * (box_lo[c] + box_hi[c])
+            centre_out[d] += rot[d, c] * 0.5 * (box_lo[c] + box_hi[c])
 
 
 @njit(cache=True)

@@ -25,7 +25,7 @@ from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
                                    all_spheres, pose_element, solve_element_pair,
                                    sphere_contact, to_own_frame)
-from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
+from pardem.contact.obb import NO_AXIS, box_in_world, box_separating_axis
 from pardem.contact.walls import element_wall_contact, sphere_wall_contact
 from pardem.forces.pair import _pair_force
 from pardem.jit import kernel
@@ -221,13 +221,17 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
             continue
         else:
             body_rot_i = body_rot[bi]
-            pose_element_box(body_rot_i, position[bi], elem_rot[ei], elem_offset[ei],
-                             elem_box_lo[ei], elem_box_hi[ei], rot_i, origin_i, centre_i, half_i)
-            pose_element_box(body_rot[bj], position[bj], elem_rot[ej], elem_offset[ej],
-                             elem_box_lo[ej], elem_box_hi[ej], rot_j, origin_j, centre_j, half_j)
+            pose_element(body_rot_i, position[bi], elem_rot[ei], elem_offset[ei], rot_i,
+                         origin_i)
+            pose_element(body_rot[bj], position[bj], elem_rot[ej], elem_offset[ej], rot_j,
+                         origin_j)
             # the screens only catch pairs apart: one that touched last step goes
             # straight to the solve (which finds it apart if it has separated)
             if history_ints[k, TOUCHING] == 0:
+                box_in_world(rot_i, origin_i, elem_box_lo[ei], elem_box_hi[ei], centre_i,
+                             half_i)
+                box_in_world(rot_j, origin_j, elem_box_lo[ej], elem_box_hi[ej], centre_j,
+                             half_j)
                 for d in range(3):
                     centre_gap[d] = centre_j[d] - centre_i[d]
                 axis = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap,
