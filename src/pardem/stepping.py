@@ -21,7 +21,7 @@ import numpy as np
 
 from pardem.contact.broad import moved_beyond
 from pardem.contact.narrow import WORK_ROWS
-from pardem.dynamics.integrator import drift_rotate, kick, predict_velocities
+from pardem.dynamics.integrator import first_half, kick
 from pardem.forces.sweep import (PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS, STAT_FAILURES,
                                  STAT_MAX_OVERLAP_RATIO, WALL_SCRATCH_ROWS, _pair_sweep,
                                  _sphere_pair_sweep, _wall_sweep, reset_stats)
@@ -38,14 +38,10 @@ START_FORCES = 2   # forces at the present state only, no kick, no step (set-up)
 def _begin(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
            inv_mass, inv_inertia, predicted_velocity, predicted_angular_velocity,
            position_at_build, gravity, dt, half_skin):
+    first_half(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
+               inv_mass, inv_inertia, gravity, dt, predicted_velocity,
+               predicted_angular_velocity)
     n = n_owned
-    kick(velocity[:n], angular_momentum[:n], force[:n], torque[:n], inv_mass[:n], gravity,
-         0.5 * dt)
-    drift_rotate(position[:n], velocity[:n], quaternion[:n], angular_momentum[:n],
-                 inv_inertia[:n], inv_mass[:n], dt)
-    predict_velocities(quaternion[:n], velocity[:n], angular_momentum[:n], force[:n],
-                       torque[:n], inv_mass[:n], inv_inertia[:n], gravity, 0.5 * dt,
-                       predicted_velocity[:n], predicted_angular_velocity[:n])
     return moved_beyond(position[:n], position_at_build[:n], half_skin)
 
 
@@ -53,9 +49,9 @@ def _begin(n_owned, position, velocity, quaternion, angular_momentum, force, tor
 def begin_step(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
                inv_mass, inv_inertia, predicted_velocity, predicted_angular_velocity,
                position_at_build, gravity, dt, half_skin):
-    """The first half of a step on the owned rows: kick(dt/2), drift + rotate(dt), the
-    end-of-step velocity prediction (integrator.predict_velocities). True when some
-    owned body moved more than half_skin since the lists were built."""
+    """The first half of a step on the owned rows (integrator.first_half: kick(dt/2),
+    drift + rotate(dt), the end-of-step velocity prediction). True when some owned body
+    moved more than half_skin since the lists were built."""
     return _begin(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
                   inv_mass, inv_inertia, predicted_velocity, predicted_angular_velocity,
                   position_at_build, gravity, dt, half_skin)

@@ -103,17 +103,33 @@ def rotate_spherical_top(q, angular_momentum, inv_moment, dt):
     quat_renormalize(q)
 
 
+@kernel(inline="always")
+def _kick_row(velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick, b):
+    if inv_mass[b] != 0.0:  # frozen bodies: neither forces nor gravity move them
+        for k in range(3):
+            velocity[b, k] += (force[b, k] * inv_mass[b] + gravity[k]) * dt_kick
+            angular_momentum[b, k] += torque[b, k] * dt_kick
+
+
+@kernel(inline="always")
+def _drift_row(position, velocity, quaternion, angular_momentum, inv_inertia, inv_mass, dt,
+               b):
+    if inv_mass[b] != 0.0:  # frozen bodies stay put
+        for k in range(3):
+            position[b, k] += velocity[b, k] * dt
+        if _is_spherical_top(inv_inertia[b]):
+            rotate_spherical_top(quaternion[b], angular_momentum[b], inv_inertia[b, 0], dt)
+        else:
+            rotate_free(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
+
+
 @kernel
 def kick(velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick):
     """Half-step kick over all rows: v += (F/m + g) dt_kick, L += torque dt_kick.
 
     Bodies with inv_mass == 0 are frozen: neither forces nor gravity move them."""
     for b in range(velocity.shape[0]):
-        if inv_mass[b] == 0.0:
-            continue
-        for k in range(3):
-            velocity[b, k] += (force[b, k] * inv_mass[b] + gravity[k]) * dt_kick
-            angular_momentum[b, k] += torque[b, k] * dt_kick
+        _kick_row(velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick, b)
 
 
 @kernel
@@ -122,14 +138,8 @@ def drift_rotate(position, velocity, quaternion, angular_momentum, inv_inertia, 
     """Full-step drift x += v dt and free rotation of q_p over all rows (frozen bodies,
     inv_mass == 0, stay put)."""
     for b in range(position.shape[0]):
-        if inv_mass[b] == 0.0:
-            continue
-        for k in range(3):
-            position[b, k] += velocity[b, k] * dt
-        if _is_spherical_top(inv_inertia[b]):
-            rotate_spherical_top(quaternion[b], angular_momentum[b], inv_inertia[b, 0], dt)
-        else:
-            rotate_free(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
+        _drift_row(position, velocity, quaternion, angular_momentum, inv_inertia, inv_mass,
+                   dt, b)
 
 
 @kernel(inline="always")
@@ -189,6 +199,22 @@ def principal_quaternion(own_quat, shape_principal_quat, out):
     quat_multiply(own_quat, shape_principal_quat, out)
 
 
+@kernel(inline="always")
+def _predict_row(quaternion, velocity, angular_momentum, force, torque, inv_mass,
+                 inv_inertia, gravity, dt_half, velocity_out, angular_velocity_out, b):
+    scale = dt_half if inv_mass[b] != 0.0 else 0.0
+    for k in range(3):
+        velocity_out[b, k] = velocity[b, k] + scale * (force[b, k] * inv_mass[b] + gravity[k])
+        # the predicted momentum, turned in place into the angular velocity below
+        angular_velocity_out[b, k] = angular_momentum[b, k] + scale * torque[b, k]
+    if _is_spherical_top(inv_inertia[b]):  # omega = L / I: no frame to turn into
+        for k in range(3):
+            angular_velocity_out[b, k] *= inv_inertia[b, 0]
+    else:
+        angular_velocity_from_momentum(quaternion[b], angular_velocity_out[b],
+                                       inv_inertia[b], angular_velocity_out[b])
+
+
 @kernel
 def predict_velocities(quaternion, velocity, angular_momentum, force, torque, inv_mass,
                        inv_inertia, gravity, dt_half, velocity_out, angular_velocity_out):
@@ -200,14 +226,18 @@ def predict_velocities(quaternion, velocity, angular_momentum, force, torque, in
     with it is first-order accurate in dt. The prediction makes it second order
     (restitution error at t_c/50, e = 0.1: see benchmarks/bench_timestep.py)."""
     for b in range(velocity.shape[0]):
-        scale = dt_half if inv_mass[b] != 0.0 else 0.0
-        for k in range(3):
-            velocity_out[b, k] = velocity[b, k] + scale * (force[b, k] * inv_mass[b] + gravity[k])
-            # the predicted momentum, turned in place into the angular velocity below
-            angular_velocity_out[b, k] = angular_momentum[b, k] + scale * torque[b, k]
-        if _is_spherical_top(inv_inertia[b]):  # omega = L / I: no frame to turn into
-            for k in range(3):
-                angular_velocity_out[b, k] *= inv_inertia[b, 0]
-        else:
-            angular_velocity_from_momentum(quaternion[b], angular_velocity_out[b],
-                                           inv_inertia[b], angular_velocity_out[b])
+        _predict_row(quaternion, velocity, angular_momentum, force, torque, inv_mass,
+                     inv_inertia, gravity, dt_half, velocity_out, angular_velocity_out, b)
+
+
+@kernel
+def first_half(n, position, velocity, quaternion, angular_momentum, force, torque,
+               inv_mass, inv_inertia, gravity, dt, velocity_out, angular_velocity_out):
+    """kick(dt/2), drift_rotate(dt) and predict_velocities(dt/2) of rows 0 .. n-1 in one
+    pass, each row's data touched once: the same arithmetic as the three loops."""
+    for b in range(n):
+        _kick_row(velocity, angular_momentum, force, torque, inv_mass, gravity, 0.5 * dt, b)
+        _drift_row(position, velocity, quaternion, angular_momentum, inv_inertia, inv_mass,
+                   dt, b)
+        _predict_row(quaternion, velocity, angular_momentum, force, torque, inv_mass,
+                     inv_inertia, gravity, 0.5 * dt, velocity_out, angular_velocity_out, b)
