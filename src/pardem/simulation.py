@@ -180,6 +180,8 @@ class Simulation:
         # a scene of spheres never compiles the Newton solvers (stepping, forces.sweep)
         self._advance = select_advance(self.elements.elem_params)
         self._scratch = scratch_arrays()
+        # bodies whose elements are all centred spheres are never posed: no matrices
+        self._posed_bodies = not self.elements.elem_centred_sphere.all()
         # On one rank the steps between two rebuilds run in one kernel call, whose time
         # counts as "forces"; True splits every step into its phases (K ranks always do).
         self.phase_timings = False
@@ -362,29 +364,32 @@ class Simulation:
 
     # ------------------------------------------------------------------ forces
 
-    def _kernel_args(self) -> tuple:
-        """The arguments of the step kernels (stepping.advance_*) after `max_steps` and
-        `start`: gathered at each call, so they follow a rebuild or a changed setting."""
+    def _kernel_args(self) -> tuple[tuple, ...]:
+        """The step kernels' argument tuples after `max_steps` and `start` (bodies,
+        elements, pair_list, walls, settings, scratch: stepping.advance_spheres):
+        gathered at each call, so they follow a rebuild or a changed setting."""
         b = self.bodies
         e = self.elements
-        # bodies whose elements are all centred spheres are never posed: no matrices
-        rows = len(b) if not e.elem_centred_sphere.all() else 0
+        rows = len(b) if self._posed_bodies else 0
         if self._body_rot.shape[0] != rows:
             self._body_rot = np.empty((rows, 3, 3))
-        return (int(b.n_owned), b.position, b.velocity, b.quaternion, b.angular_momentum,
-                b.force, b.torque, b.inv_mass, b.inv_inertia, b.mass, b.material,
-                b.predicted_velocity, b.predicted_angular_velocity, b.position_at_build,
-                self._body_rot, e.elem_params, e.elem_offset, e.elem_rot,
-                e.elem_equal_radius, e.elem_box_lo, e.elem_box_hi, e.elem_reach,
-                e.elem_centred_sphere, self.pairs, self.pair_history.floats,
-                self.pair_history.ints, self.pair_e_star, self.pair_interaction,
-                bool(self.separation_budget), self._pair_stats, self.wall_candidates,
-                self.wall_history.floats, self.wall_history.ints, self.wall_point,
-                self.wall_normal, self.wall_e_star, self.wall_interaction, self._wall_stats,
-                self.tolerance, self.max_iterations, self.morph_steps,
-                self.distance_min_blockiness, self.with_tangential, self.with_rolling,
-                CLIP_NORMAL_FORCE, self.gravity, self.dt, 0.5 * self.skin,
-                MAX_OVERLAP_FRACTION) + self._scratch
+        bodies = (int(b.n_owned), b.position, b.velocity, b.quaternion, b.angular_momentum,
+                  b.force, b.torque, b.inv_mass, b.inv_inertia, b.mass, b.material,
+                  b.predicted_velocity, b.predicted_angular_velocity, b.position_at_build,
+                  self._body_rot)
+        elements = (e.elem_params, e.elem_offset, e.elem_rot, e.elem_equal_radius,
+                    e.elem_box_lo, e.elem_box_hi, e.elem_reach, e.elem_centred_sphere)
+        pair_list = (self.pairs, self.pair_history.floats, self.pair_history.ints,
+                     self.pair_e_star, self.pair_interaction, bool(self.separation_budget),
+                     self._pair_stats)
+        walls = (self.wall_candidates, self.wall_history.floats, self.wall_history.ints,
+                 self.wall_point, self.wall_normal, self.wall_e_star, self.wall_interaction,
+                 self._wall_stats)
+        settings = (self.tolerance, self.max_iterations, self.morph_steps,
+                    self.distance_min_blockiness, self.with_tangential, self.with_rolling,
+                    CLIP_NORMAL_FORCE, self.gravity, self.dt, 0.5 * self.skin,
+                    MAX_OVERLAP_FRACTION)
+        return bodies, elements, pair_list, walls, settings, self._scratch
 
     def _run_kernel(self, max_steps: int, start: int) -> tuple[int, bool]:
         """One call of the step kernel; books its time under "forces", takes its
@@ -447,18 +452,15 @@ class Simulation:
     def _step_in_phases(self) -> None:
         """One step as separate kernel calls: the first half (stepping.begin_step), the
         rebuild or ghost refresh, then forces and the closing kick."""
-        b = self.bodies
         started = time.perf_counter()
-        moved = begin_step(int(b.n_owned), b.position, b.velocity, b.quaternion,
-                           b.angular_momentum, b.force, b.torque, b.inv_mass, b.inv_inertia,
-                           b.predicted_velocity, b.predicted_angular_velocity,
-                           b.position_at_build, self.gravity, self.dt, 0.5 * self.skin)
+        bodies, _, _, _, settings, _ = self._kernel_args()
+        moved = begin_step(bodies, settings)
         self.timings["integration"] += time.perf_counter() - started
         started = time.perf_counter()
         if self._agree(bool(moved)):
             self._rebuild()
-        else:
-            self.domain.refresh_ghosts(b.arrays())
+        elif self.domain.parallel:
+            self.domain.refresh_ghosts(self.bodies.arrays())
             self.timings["communication"] += time.perf_counter() - started
         self._run_kernel(1, START_FINISH)
         if self.step_index % CHECK_EVERY == 0:
@@ -710,7 +712,6 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
         f"{steps * n_bodies / max(wall, 1e-9):,.0f} particle-steps/s); solver failures "
         f"{failures}; wrote {out}")
     return sim
-
 
 
 def _rest_energy_scale(sim: Simulation, n_bodies: int) -> float:

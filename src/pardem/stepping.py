@@ -12,15 +12,17 @@ Numba dispatch instead of about ten a step, which in a dense sphere bed was a fi
 the step (benchmarks/README.md, "Fused steps"). On K ranks each step is `begin_step`,
 the ghost refresh (MPI, in Python), then `advance_*(1, START_FINISH, ...)`.
 
-The two variants differ only in the pair sweep they call (forces.sweep): the sphere one
-never compiles a Newton solver. Both take the same arguments (`Simulation._kernel_args`).
+The two variants are one inlined loop (`_advance`) with a constant that picks the pair
+sweep (forces.sweep): Numba drops the other branch inside the inlined body, so the sphere
+one never compiles a Newton solver. Both take the same arguments
+(`Simulation._kernel_args`).
 The arithmetic is the per-phase kernels' (dynamics.integrator, forces.sweep), so the
 trajectory is the same bit for bit however the steps are grouped into calls.
 """
 import numpy as np
 
 from pardem.contact.broad import moved_beyond
-from pardem.contact.narrow import WORK_ROWS
+from pardem.contact.narrow import WORK_ROWS, all_spheres
 from pardem.dynamics.integrator import first_half, kick
 from pardem.forces.sweep import (PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS, STAT_FAILURES,
                                  STAT_MAX_OVERLAP_RATIO, WALL_SCRATCH_ROWS, _pair_sweep,
@@ -35,9 +37,12 @@ START_FORCES = 2   # forces at the present state only, no kick, no step (set-up)
 
 
 @kernel(inline="always")
-def _begin(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
-           inv_mass, inv_inertia, predicted_velocity, predicted_angular_velocity,
-           position_at_build, gravity, dt, half_skin):
+def _begin(bodies, settings):
+    (n_owned, position, velocity, quaternion, angular_momentum, force, torque, inv_mass,
+     inv_inertia, body_mass, body_material, predicted_velocity, predicted_angular_velocity,
+     position_at_build, body_rot) = bodies
+    (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
+     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio) = settings
     first_half(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
                inv_mass, inv_inertia, gravity, dt, predicted_velocity,
                predicted_angular_velocity)
@@ -46,22 +51,32 @@ def _begin(n_owned, position, velocity, quaternion, angular_momentum, force, tor
 
 
 @kernel
-def begin_step(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
-               inv_mass, inv_inertia, predicted_velocity, predicted_angular_velocity,
-               position_at_build, gravity, dt, half_skin):
+def begin_step(bodies, settings):
     """The first half of a step on the owned rows (integrator.first_half: kick(dt/2),
     drift + rotate(dt), the end-of-step velocity prediction). True when some owned body
-    moved more than half_skin since the lists were built."""
-    return _begin(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
-                  inv_mass, inv_inertia, predicted_velocity, predicted_angular_velocity,
-                  position_at_build, gravity, dt, half_skin)
+    moved more than half_skin since the lists were built. bodies, settings: as for the
+    advance kernels."""
+    return _begin(bodies, settings)
 
 
 @kernel(inline="always")
-def _clear_forces(force, torque, quaternion, body_rot, pair_stats, wall_stats):
-    """Before a force evaluation: zero forces and torques of every row (ghosts too: a
+def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
+    """One force evaluation: zeroed forces and torques of every row (ghosts too: a
     ghost's are discarded), the bodies' rotation matrices (none when body_rot has no
-    rows: a scene of centred spheres), fresh counters."""
+    rows: a scene of centred spheres), fresh counters, the pair sweep (spheres, a
+    constant: the closed-form one, which compiles no solver) and the wall sweep."""
+    (n_owned, position, velocity, quaternion, angular_momentum, force, torque, inv_mass,
+     inv_inertia, body_mass, body_material, predicted_velocity, predicted_angular_velocity,
+     position_at_build, body_rot) = bodies
+    (elem_params, elem_offset, elem_rot, elem_equal_radius, elem_box_lo, elem_box_hi,
+     elem_reach, elem_centred_sphere) = elements
+    (pairs, pair_history_floats, pair_history_ints, pair_e_star, pair_interaction, use_gap,
+     pair_stats) = pair_list
+    (wall_candidates, wall_history_floats, wall_history_ints, wall_point, wall_normal,
+     wall_e_star, wall_interaction, wall_stats) = walls
+    (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
+     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio) = settings
+    work, system, morph, pair_scratch, wall_scratch = scratch
     for b in range(force.shape[0]):
         for d in range(3):
             force[b, d] = 0.0
@@ -70,50 +85,7 @@ def _clear_forces(force, torque, quaternion, body_rot, pair_stats, wall_stats):
         quats_to_matrices(quaternion, body_rot)
     reset_stats(pair_stats)
     reset_stats(wall_stats)
-
-
-@kernel(inline="always")
-def _end(n_owned, velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick,
-         pair_stats, wall_stats, max_overlap_ratio):
-    """After a force evaluation: the closing kick (dt_kick: dt/2, or 0 at set-up); True
-    when an overlap went beyond max_overlap_ratio (the caller stops the run)."""
-    n = n_owned
-    kick(velocity[:n], angular_momentum[:n], force[:n], torque[:n], inv_mass[:n], gravity,
-         dt_kick)
-    return max(pair_stats[STAT_MAX_OVERLAP_RATIO],
-               wall_stats[STAT_MAX_OVERLAP_RATIO]) > max_overlap_ratio
-
-
-@kernel
-def advance_spheres(max_steps, start, n_owned, position, velocity, quaternion, angular_momentum,
-                    force, torque, inv_mass, inv_inertia, body_mass, body_material,
-                    predicted_velocity, predicted_angular_velocity, position_at_build,
-                    body_rot, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                    elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, pairs,
-                    pair_history_floats, pair_history_ints, pair_e_star, pair_interaction,
-                    use_gap, pair_stats, wall_candidates, wall_history_floats,
-                    wall_history_ints, wall_point, wall_normal, wall_e_star,
-                    wall_interaction, wall_stats, tolerance, max_iterations, morph_steps,
-                    distance_min_blockiness, with_tangential, with_rolling, clip_attraction,
-                    gravity, dt, half_skin, max_overlap_ratio, work, system, morph,
-                    pair_scratch, wall_scratch):
-    """Up to max_steps steps of a scene whose elements are all spheres (forces.sweep's
-    _sphere_pair_sweep: the solver settings and work, system, morph are unused).
-    Returns (steps completed, rebuild pending, solver failures summed over the steps).
-    work, system, morph, pair_scratch, wall_scratch: scratch arrays (`scratch_arrays`)."""
-    done = 0
-    failures = 0.0
-    forces_due = start != START_NEW
-    while True:
-        if not forces_due:
-            if done == max_steps:
-                break
-            if _begin(n_owned, position, velocity, quaternion, angular_momentum, force,
-                      torque, inv_mass, inv_inertia, predicted_velocity,
-                      predicted_angular_velocity, position_at_build, gravity, dt, half_skin):
-                return done, True, failures
-        forces_due = False
-        _clear_forces(force, torque, quaternion, body_rot, pair_stats, wall_stats)
+    if spheres:
         _sphere_pair_sweep(pairs, position, body_rot, predicted_velocity,
                            predicted_angular_velocity, body_mass, body_material, elem_params,
                            elem_offset, elem_rot, elem_equal_radius, elem_reach,
@@ -121,50 +93,7 @@ def advance_spheres(max_steps, start, n_owned, position, velocity, quaternion, a
                            pair_history_floats, pair_history_ints, dt, clip_attraction,
                            force, torque, pair_stats, n_owned, with_tangential,
                            with_rolling, pair_scratch)
-        _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
-                    predicted_angular_velocity, body_mass, body_material, elem_params,
-                    elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere,
-                    wall_point, wall_normal, wall_e_star, wall_interaction,
-                    wall_history_floats, wall_history_ints, dt, clip_attraction, force,
-                    torque, wall_stats, with_tangential, with_rolling, wall_scratch)
-        failures += pair_stats[STAT_FAILURES]
-        if start == START_FORCES:
-            return 0, False, failures
-        done += 1
-        if _end(n_owned, velocity, angular_momentum, force, torque, inv_mass, gravity,
-                0.5 * dt, pair_stats, wall_stats, max_overlap_ratio):
-            break
-    return done, False, failures
-
-
-@kernel
-def advance_general(max_steps, start, n_owned, position, velocity, quaternion, angular_momentum,
-                    force, torque, inv_mass, inv_inertia, body_mass, body_material,
-                    predicted_velocity, predicted_angular_velocity, position_at_build,
-                    body_rot, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                    elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, pairs,
-                    pair_history_floats, pair_history_ints, pair_e_star, pair_interaction,
-                    use_gap, pair_stats, wall_candidates, wall_history_floats,
-                    wall_history_ints, wall_point, wall_normal, wall_e_star,
-                    wall_interaction, wall_stats, tolerance, max_iterations, morph_steps,
-                    distance_min_blockiness, with_tangential, with_rolling, clip_attraction,
-                    gravity, dt, half_skin, max_overlap_ratio, work, system, morph,
-                    pair_scratch, wall_scratch):
-    """advance_spheres for any scene (forces.sweep's _pair_sweep: box test, midway-point
-    solve)."""
-    done = 0
-    failures = 0.0
-    forces_due = start != START_NEW
-    while True:
-        if not forces_due:
-            if done == max_steps:
-                break
-            if _begin(n_owned, position, velocity, quaternion, angular_momentum, force,
-                      torque, inv_mass, inv_inertia, predicted_velocity,
-                      predicted_angular_velocity, position_at_build, gravity, dt, half_skin):
-                return done, True, failures
-        forces_due = False
-        _clear_forces(force, torque, quaternion, body_rot, pair_stats, wall_stats)
+    else:
         _pair_sweep(pairs, position, body_rot, predicted_velocity, predicted_angular_velocity,
                     body_mass, body_material, elem_params, elem_offset, elem_rot,
                     elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
@@ -173,20 +102,84 @@ def advance_general(max_steps, start, n_owned, position, velocity, quaternion, a
                     morph_steps, distance_min_blockiness, dt, clip_attraction, force,
                     torque, pair_stats, n_owned, with_tangential, with_rolling, work,
                     system, morph, pair_scratch)
-        _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
-                    predicted_angular_velocity, body_mass, body_material, elem_params,
-                    elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere,
-                    wall_point, wall_normal, wall_e_star, wall_interaction,
-                    wall_history_floats, wall_history_ints, dt, clip_attraction, force,
-                    torque, wall_stats, with_tangential, with_rolling, wall_scratch)
-        failures += pair_stats[STAT_FAILURES]
+    _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
+                predicted_angular_velocity, body_mass, body_material, elem_params,
+                elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere, wall_point,
+                wall_normal, wall_e_star, wall_interaction, wall_history_floats,
+                wall_history_ints, dt, clip_attraction, force, torque, wall_stats,
+                with_tangential, with_rolling, wall_scratch)
+    return pair_stats[STAT_FAILURES]
+
+
+@kernel(inline="always")
+def _end(bodies, pair_list, walls, settings):
+    """After a force evaluation: the closing kick(dt/2); True when an overlap went beyond
+    the blow-up limit (the caller stops the run)."""
+    (n_owned, position, velocity, quaternion, angular_momentum, force, torque, inv_mass,
+     inv_inertia, body_mass, body_material, predicted_velocity, predicted_angular_velocity,
+     position_at_build, body_rot) = bodies
+    (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
+     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio) = settings
+    n = n_owned
+    kick(velocity[:n], angular_momentum[:n], force[:n], torque[:n], inv_mass[:n], gravity,
+         0.5 * dt)
+    return max(pair_list[6][STAT_MAX_OVERLAP_RATIO],
+               walls[7][STAT_MAX_OVERLAP_RATIO]) > max_overlap_ratio
+
+
+@kernel(inline="always")
+def _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
+             spheres):
+    done = 0
+    failures = 0.0
+    forces_due = start != START_NEW
+    while True:
+        if not forces_due:
+            if done == max_steps:
+                break
+            if _begin(bodies, settings):
+                return done, True, failures
+        forces_due = False
+        failures += _forces(bodies, elements, pair_list, walls, settings, scratch, spheres)
         if start == START_FORCES:
             return 0, False, failures
         done += 1
-        if _end(n_owned, velocity, angular_momentum, force, torque, inv_mass, gravity,
-                0.5 * dt, pair_stats, wall_stats, max_overlap_ratio):
+        if _end(bodies, pair_list, walls, settings):
             break
     return done, False, failures
+
+
+@kernel
+def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settings, scratch):
+    """Up to max_steps steps of a scene whose elements are all spheres (forces.sweep's
+    _sphere_pair_sweep: the solver settings and workspaces are unused). Returns (steps
+    completed, rebuild pending, solver failures summed over the steps). The arguments
+    are tuples (Simulation._kernel_args):
+
+        bodies    (n_owned, position, velocity, quaternion, angular_momentum, force,
+                   torque, inv_mass, inv_inertia, mass, material, predicted_velocity,
+                   predicted_angular_velocity, position_at_build, body_rot)
+        elements  (params, offset, rot, equal_radius, box_lo, box_hi, reach,
+                   centred_sphere) of the principal element table
+        pair_list (pairs, history floats, history ints, e_star, interaction, use_gap,
+                   stats)
+        walls     (candidates, history floats, history ints, point, normal, e_star,
+                   interaction, stats)
+        settings  (tolerance, max_iterations, morph_steps, distance_min_blockiness,
+                   with_tangential, with_rolling, clip_attraction, gravity, dt,
+                   half_skin, max_overlap_ratio)
+        scratch   scratch_arrays()
+    """
+    return _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
+                    True)
+
+
+@kernel
+def advance_general(max_steps, start, bodies, elements, pair_list, walls, settings, scratch):
+    """advance_spheres for any scene (forces.sweep's _pair_sweep: box test, midway-point
+    solve)."""
+    return _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
+                    False)
 
 
 def scratch_arrays() -> tuple[np.ndarray, ...]:
@@ -203,6 +196,4 @@ def scratch_arrays() -> tuple[np.ndarray, ...]:
 def select_advance(elem_params: np.ndarray):
     """The step kernel for a scene's element table: advance_spheres when every element is
     a sphere, else advance_general (which compiles the Newton solvers)."""
-    from pardem.contact.narrow import all_spheres
-
     return advance_spheres if all_spheres(elem_params) else advance_general
