@@ -271,7 +271,10 @@ def test_distance_function_is_homogeneous_of_degree_one(n1, n2, direction, scale
     value_s, g_s, h_s = grad_hess(K.distance_function_grad_hess, p, scale * q)
     assert value_s + 1.0 == pytest.approx(scale * (value + 1.0), rel=1e-13)
     np.testing.assert_allclose(g_s, g, rtol=0, atol=1e-13 * np.abs(g).max())
-    np.testing.assert_allclose(h_s * scale, h, rtol=0, atol=1e-12 * np.abs(h).max())
+    # the floor: a Hessian can be all subnormal (tiny components raised to n - 2), where
+    # a double keeps only a few digits (hypothesis found max |h| = 3.6e-321)
+    np.testing.assert_allclose(h_s * scale, h, rtol=0,
+                               atol=1e-12 * np.abs(h).max() + 1e-300)
 
 
 def test_distance_gradient_stays_order_one_where_f_gradient_explodes():
