@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from pardem.shapes import kernels as K
@@ -264,6 +264,7 @@ def test_surface_points_have_zero_f_and_g(axes, n1, n2):
         lambda d: max(map(abs, d)) > 0.05),
     scale=st.floats(1e-3, 1e3),
 )
+@example(n1=8.0, n2=2.0, direction=(0.0, 2.0538515182038453e-55, 0.375), scale=2.0)
 def test_distance_function_is_homogeneous_of_degree_one(n1, n2, direction, scale):
     p = params(AXES_POLY, n1, n2)
     q = np.array(direction)
