@@ -317,6 +317,7 @@ class Simulation:
                 self.bodies.arrays(owned_only=True), self.pair_history, self.wall_history,
                 lambda owned: self.table.shape_bound_radius[owned["shape"]])
             self.bodies = Bodies.from_arrays(arrays, n_owned)
+            self.domain.bind_ghosts(self.bodies.arrays())
         self.timings["communication"] += time.perf_counter() - started
         started = time.perf_counter()
         b = self.bodies
@@ -460,7 +461,7 @@ class Simulation:
         if self._agree(bool(moved)):
             self._rebuild()
         elif self.domain.parallel:
-            self.domain.refresh_ghosts(self.bodies.arrays())
+            self.domain.refresh_ghosts()
             self.timings["communication"] += time.perf_counter() - started
         self._run_kernel(1, START_FINISH)
         if self.step_index % CHECK_EVERY == 0:

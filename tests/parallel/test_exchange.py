@@ -197,7 +197,7 @@ def test_ghosts_are_exactly_the_bodies_within_the_halo_whole_and_refresh_bit_exa
     from mpi4py import MPI
 
     from pardem.parallel.exchange import REFRESH_NAMES, exchange_ghosts, ghost_plan, \
-        refresh_ghosts
+        refresh_ghosts, refresh_views
 
     comm = MPI.COMM_WORLD
     bodies = global_bodies(800, seed=9)
@@ -222,6 +222,7 @@ def test_ghosts_are_exactly_the_bodies_within_the_halo_whole_and_refresh_bit_exa
 
     send_buffer, recv_buffer = plan.send_buffer, plan.recv_buffer
     identities = {name: id(with_ghosts[name]) for name in with_ghosts}
+    views = refresh_views(plan, with_ghosts)
     for step in range(2):
         # Every owner moves its bodies by a rule of the global id, the same everywhere.
         for name in REFRESH_NAMES:
@@ -230,7 +231,7 @@ def test_ghosts_are_exactly_the_bodies_within_the_halo_whole_and_refresh_bit_exa
             owned_rows = np.array([where[i] for i in with_ghosts["id"][:n_owned]],
                                   dtype=np.int64)
             with_ghosts[name][:n_owned] = bodies[name][owned_rows]
-        refresh_ghosts(plan, with_ghosts)
+        refresh_ghosts(plan, views)
         for name in with_ghosts:
             np.testing.assert_array_equal(with_ghosts[name][n_owned:],
                                           bodies[name][ghost_rows], err_msg=name)

@@ -38,6 +38,7 @@ class Domain:
         except ValueError as exc:
             raise InputError(file, "simulation.decomposition_axis", str(exc)) from None
         self.plan = None
+        self.refresh_targets: tuple[np.ndarray, ...] = ()
         self.bytes_exchanged = 0
 
     @property
@@ -113,12 +114,23 @@ class Domain:
         self.bytes_exchanged += moved.bytes_sent + self.plan.full_bytes_sent
         return with_ghosts, len(owned["id"]), moved.pair_history, moved.wall_history
 
-    def refresh_ghosts(self, arrays: dict[str, np.ndarray]) -> None:
+    def bind_ghosts(self, arrays: dict[str, np.ndarray]) -> None:
+        """After redistribute: the body arrays (owned rows, then ghosts) that
+        refresh_ghosts will write the ghosts' state into."""
+        if self.comm is None:
+            return
+        from pardem.parallel.exchange import refresh_views
+
+        self.refresh_targets = refresh_views(self.plan, arrays)
+
+    def refresh_ghosts(self) -> None:
+        """The ghosts' pose and predicted velocities from their owners (the arrays of
+        bind_ghosts)."""
         if self.comm is None or self.plan is None:
             return
         from pardem.parallel.exchange import refresh_ghosts
 
-        refresh_ghosts(self.plan, arrays)
+        refresh_ghosts(self.plan, self.refresh_targets)
         self.bytes_exchanged += self.plan.refresh_bytes_sent
 
     def rebalance(self, coordinate: np.ndarray, cost: np.ndarray) -> None:

@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from mpi4py import MPI
-from numba import njit
 
 from pardem.contact.broad import ELEMENT_BITS
 from pardem.contact.history import ContactHistory
+from pardem.jit import kernel
 from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
 
 # The pose and velocity state a ghost needs between rebuilds (bodies.py names).
@@ -337,27 +337,49 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
     return with_ghosts
 
 
-@njit(cache=True)
-def _gather_columns(source: np.ndarray, rows: np.ndarray, out: np.ndarray,
-                    column: int) -> None:
-    """out[k, column:column + w] = source[rows[k]] without a temporary."""
-    width = source.shape[1]
-    for k in range(rows.size):
-        for c in range(width):
-            out[k, column + c] = source[rows[k], c]
+@kernel
+def _pack_refresh(sources, rows, out):
+    """out[k] = the row rows[k] of every array of `sources` side by side (the refresh's
+    send block)."""
+    column = 0
+    for source in sources:
+        width = source.shape[1]
+        for k in range(rows.size):
+            for c in range(width):
+                out[k, column + c] = source[rows[k], c]
+        column += width
 
 
-def refresh_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray]) -> None:
-    """Overwrite the ghost rows of plan.refresh_names in place with the owners' current
-    values: one Alltoallv of the packed float64 block, with the buffers and message specs
-    exchange_ghosts made for the plan."""
+@kernel
+def _unpack_refresh(received, n_owned, targets):
+    """The inverse of _pack_refresh into the ghost rows n_owned... of `targets`."""
+    column = 0
+    for target in targets:
+        width = target.shape[1]
+        for k in range(received.shape[0]):
+            for c in range(width):
+                target[n_owned + k, c] = received[k, column + c]
+        column += width
+
+
+def refresh_views(plan: GhostPlan, arrays: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+    """The arrays of plan.refresh_names (owned rows, then ghosts) as (rows, width) views of
+    the same memory, all one Numba type: what refresh_ghosts writes into. Made once per
+    plan (building them is as dear as the packing)."""
     n_total = plan.n_owned + plan.n_ghost
-    columns = plan.refresh_columns
-    for k, name in enumerate(plan.refresh_names):
-        source = arrays[name].reshape(n_total, plan.refresh_widths[k])
-        _gather_columns(source, plan.send_rows, plan.send_buffer, int(columns[k]))
+    views = []
+    for name, width in zip(plan.refresh_names, plan.refresh_widths):
+        view = arrays[name].view()
+        view.shape = (n_total, width)  # raises rather than write into a copy
+        views.append(view)
+    return tuple(views)
+
+
+def refresh_ghosts(plan: GhostPlan, views: tuple[np.ndarray, ...]) -> None:
+    """Overwrite the ghost rows of `views` (refresh_views) in place with the owners'
+    current values: one Alltoallv of the packed float64 block, with the buffers and
+    message specs exchange_ghosts made for the plan; packing and unpacking are one Numba
+    call each (per-array NumPy copies cost four times the message on 2 ranks)."""
+    _pack_refresh(views, plan.send_rows, plan.send_buffer)
     plan.comm.Alltoallv(*plan.refresh_messages)
-    for k, name in enumerate(plan.refresh_names):
-        target = arrays[name].view()
-        target.shape = (n_total, plan.refresh_widths[k])  # raises rather than write into a copy
-        target[plan.n_owned:] = plan.recv_buffer[:, columns[k]:columns[k + 1]]
+    _unpack_refresh(plan.recv_buffer, plan.n_owned, views)
