@@ -86,15 +86,22 @@ def _build_cells(position, cell_edge, max_cells_per_body):
 
 
 @njit(cache=True)
-def _sweep_cells(position, bound_radius, global_id, n_owned, skin, cell_of_row, cell_start,
-                 rows_by_cell, dims, out_pairs, count_only):
-    """Visit each row's 27 neighbour cells; count (or write) canonical near pairs.
+def _sweep_cells(position, bound_radius, global_id, id_order, id_rank, n_owned, skin,
+                 cell_of_row, cell_start, rows_by_cell, dims, out_pairs):
+    """Visit each row's 27 neighbour cells and write the canonical near pairs, already
+    sorted by (id_lo, id_hi): rows are taken in id order (id_order, id_rank: the
+    permutation and its inverse) and each row's partners are insertion-sorted, so no
+    global sort follows. Writes at most out_pairs.shape[0] pairs; returns how many
+    there are (the caller retries with room for all when that is more).
 
     A pair is taken from the row with the lower global id only, so it appears once.
     """
     n = position.shape[0]
+    capacity = out_pairs.shape[0]
     found = 0
-    for i in range(n):
+    for r in range(n):
+        i = id_order[r]
+        first = found
         c = cell_of_row[i]
         cz = c % dims[2]
         cy = (c // dims[2]) % dims[1]
@@ -105,7 +112,7 @@ def _sweep_cells(position, bound_radius, global_id, n_owned, skin, cell_of_row, 
                     other = (ox * dims[1] + oy) * dims[2] + oz
                     for k in range(cell_start[other], cell_start[other + 1]):
                         j = rows_by_cell[k]
-                        if global_id[j] <= global_id[i]:
+                        if id_rank[j] <= r or global_id[j] == global_id[i]:
                             continue
                         if i >= n_owned and j >= n_owned:
                             continue
@@ -114,11 +121,24 @@ def _sweep_cells(position, bound_radius, global_id, n_owned, skin, cell_of_row, 
                         dy = position[j, 1] - position[i, 1]
                         dz = position[j, 2] - position[i, 2]
                         if dx * dx + dy * dy + dz * dz <= reach * reach:
-                            if not count_only:
+                            if found < capacity:
                                 out_pairs[found, 0] = i
                                 out_pairs[found, 1] = j
                             found += 1
+        # this row's partners by id: a short insertion sort
+        for a in range(first + 1, min(found, capacity)):
+            j = out_pairs[a, 1]
+            b = a
+            while b > first and id_rank[out_pairs[b - 1, 1]] > id_rank[j]:
+                out_pairs[b, 1] = out_pairs[b - 1, 1]
+                b -= 1
+            out_pairs[b, 1] = j
     return found
+
+
+# Room for this many pairs per body before the sweep runs once more with room for all
+# (a dense bed of spheres has about 3.5).
+PAIRS_PER_BODY_GUESS = 8
 
 
 def find_body_pairs(position: np.ndarray, bound_radius: np.ndarray, global_id: np.ndarray,
@@ -126,23 +146,28 @@ def find_body_pairs(position: np.ndarray, bound_radius: np.ndarray, global_id: n
     """Body pairs (P, 2) int64 of rows [row_lo, row_hi] within `skin` of touching.
 
     row_lo holds the lower global id; rows are sorted by (id_lo, id_hi). O(N): one cell
-    list of edge >= 2 max(bound_radius) + skin, two sweeps (count, then write).
+    list of edge >= 2 max(bound_radius) + skin, one sweep (two when the pairs outnumber
+    PAIRS_PER_BODY_GUESS per body).
     """
     position = np.ascontiguousarray(position, dtype=np.float64)
     bound_radius = np.ascontiguousarray(bound_radius, dtype=np.float64)
     global_id = np.ascontiguousarray(global_id, dtype=np.int64)
-    if position.shape[0] < 2:
+    n = position.shape[0]
+    if n < 2:
         return np.empty((0, 2), dtype=np.int64)
     cell_of_row, cell_start, rows_by_cell, dims, _, _ = _build_cells(
         position, cell_edge_for(bound_radius, skin), MAX_CELLS_PER_BODY)
-    args = (position, bound_radius, global_id, np.int64(n_owned), float(skin), cell_of_row,
-            cell_start, rows_by_cell, dims)
-    placeholder = np.empty((0, 2), dtype=np.int64)
-    count = _sweep_cells(*args, placeholder, True)
-    pairs = np.empty((count, 2), dtype=np.int64)
-    _sweep_cells(*args, pairs, False)
-    order = np.lexsort((global_id[pairs[:, 1]], global_id[pairs[:, 0]]))
-    return pairs[order]
+    id_order = np.argsort(global_id, kind="stable")
+    id_rank = np.empty(n, dtype=np.int64)
+    id_rank[id_order] = np.arange(n, dtype=np.int64)
+    args = (position, bound_radius, global_id, id_order, id_rank, np.int64(n_owned),
+            float(skin), cell_of_row, cell_start, rows_by_cell, dims)
+    pairs = np.empty((PAIRS_PER_BODY_GUESS * n, 2), dtype=np.int64)
+    count = _sweep_cells(*args, pairs)
+    if count > pairs.shape[0]:
+        pairs = np.empty((count, 2), dtype=np.int64)
+        _sweep_cells(*args, pairs)
+    return pairs[:count].copy()  # not the spare room
 
 
 @njit(cache=True)

@@ -29,6 +29,7 @@ import numpy as np
 
 from pardem.contact.broad import ELEMENT_BITS
 from pardem.contact.obb import NO_AXIS
+from pardem.jit import kernel
 
 TANGENTIAL = slice(0, 3)
 MIDWAY = slice(3, 6)
@@ -56,6 +57,26 @@ def fresh_rows(n: int) -> tuple[np.ndarray, np.ndarray]:
     return floats, ints
 
 
+@kernel
+def _copy_matching_rows(old_keys, old_floats, old_ints, new_keys, floats, ints):
+    """Rows of the old history whose key is in new_keys, copied to that key's row: one
+    merge of the two sorted key lists (a record searchsorted cost 40 % of a rebuild)."""
+    n_old = old_keys.shape[0]
+    i = 0
+    for k in range(new_keys.shape[0]):
+        first, second = new_keys[k, 0], new_keys[k, 1]
+        while i < n_old and (old_keys[i, 0] < first
+                             or (old_keys[i, 0] == first and old_keys[i, 1] < second)):
+            i += 1
+        if i == n_old:
+            return
+        if old_keys[i, 0] == first and old_keys[i, 1] == second:
+            for c in range(floats.shape[1]):
+                floats[k, c] = old_floats[i, c]
+            for c in range(ints.shape[1]):
+                ints[k, c] = old_ints[i, c]
+
+
 @dataclass
 class ContactHistory:
     """Parallel arrays: keys (P, 2) sorted, floats (P, N_FLOAT), ints (P, N_INT)."""
@@ -81,16 +102,9 @@ class ContactHistory:
         keys get fresh rows, keys absent from new_keys are dropped."""
         new_keys = np.ascontiguousarray(new_keys, dtype=np.int64)
         result = ContactHistory.fresh(new_keys)
-        if len(self) == 0 or new_keys.shape[0] == 0:
-            return result
-        old = _as_records(self.keys)
-        new = _as_records(new_keys)
-        where = np.searchsorted(old, new)
-        inside = where < old.shape[0]
-        found = np.zeros(new.shape[0], dtype=bool)
-        found[inside] = old[where[inside]] == new[inside]
-        result.floats[found] = self.floats[where[found]]
-        result.ints[found] = self.ints[where[found]]
+        _copy_matching_rows(self.keys, np.ascontiguousarray(self.floats),
+                            np.ascontiguousarray(self.ints), result.keys, result.floats,
+                            result.ints)
         return result
 
     def body_ids(self, side: int = 0) -> np.ndarray:
