@@ -6,6 +6,7 @@ import pytest
 
 from pardem.contact.broad import (
     ELEMENT_BITS,
+    PAIRS_PER_BODY_GUESS,
     element_pair_keys,
     expand_element_pairs,
     find_body_pairs,
@@ -45,16 +46,18 @@ def random_bodies(rng, n, box=10.0):
     return position, radius, gid
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_body_pairs_equal_brute_force(seed):
+@pytest.mark.parametrize("seed, box", [(0, 10.0), (1, 10.0), (2, 10.0), (3, 2.5)])
+def test_body_pairs_equal_brute_force(seed, box):
+    """box 2.5: about 40 pairs per body, beyond PAIRS_PER_BODY_GUESS (the second sweep)."""
     rng = np.random.default_rng(seed)
     n = 400
-    position, radius, gid = random_bodies(rng, n)
+    position, radius, gid = random_bodies(rng, n, box)
     n_owned = 250
     skin = 0.15
     pairs = find_body_pairs(position, radius, gid, n_owned, skin)
     as_ids = {(gid[a], gid[b]) for a, b in pairs}
     assert len(as_ids) == len(pairs)  # each pair once
+    assert (len(pairs) > PAIRS_PER_BODY_GUESS * n) == (box < 5.0)
     assert as_ids == brute_force_pairs(position, radius, gid, n_owned, skin)
     assert np.all(gid[pairs[:, 0]] < gid[pairs[:, 1]])  # canonical order
     assert not np.any((pairs[:, 0] >= n_owned) & (pairs[:, 1] >= n_owned))  # no ghost-ghost
