@@ -58,3 +58,31 @@ def test_one_call_and_many_calls_give_the_same_run():
     for _ in range(2000):
         pieces.step(1)
     np.testing.assert_array_equal(_state(whole), _state(pieces))
+
+
+@pytest.mark.mpi(min_size=2)
+@pytest.mark.parametrize("blockiness", [2.0, 4.0])
+def test_fused_steps_on_ranks_follow_the_per_phase_steps_bit_for_bit(blockiness):
+    """K ranks: one kernel call and one Alltoallv a step (the refresh header carries the
+    rebuild wish and the deepest overlap) against separate calls and a separate
+    refresh per phase."""
+    from mpi4py import MPI
+
+    world = MPI.COMM_WORLD
+    scene = parse_scene(BED.format(n=blockiness).replace(
+        "steps = 1", 'steps = 1\ndecomposition_axis = "z"'))
+    fused = Simulation(scene, comm=world)
+    phases = Simulation(scene, comm=world)
+    phases.phase_timings = True
+    assert fused.domain.parallel
+    ghosts = []
+    for count in (1, 7, 250, 1000, 742):
+        fused.step(count)
+        phases.step(count)
+        ghosts.append(world.allreduce(len(fused.bodies) - fused.bodies.n_owned))
+    assert fused.step_index == phases.step_index == 2000
+    assert min(ghosts) > 0
+    assert fused.stats.rebuilds == phases.stats.rebuilds > 10
+    assert world.allreduce(fused.stats.contacts) == world.allreduce(phases.stats.contacts) > 0
+    assert fused.domain.bytes_exchanged == phases.domain.bytes_exchanged > 0
+    np.testing.assert_array_equal(_state(fused), _state(phases))

@@ -35,8 +35,8 @@ from pardem.parallel.domain import Domain, domain_extent
 from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix
-from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, begin_step,
-                             scratch_arrays, select_advance)
+from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, START_UNPACK,
+                             begin_step, scratch_arrays, select_advance, serial_ghosts)
 from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
@@ -367,7 +367,7 @@ class Simulation:
 
     def _kernel_args(self) -> tuple[tuple, ...]:
         """The step kernels' argument tuples after `max_steps` and `start` (bodies,
-        elements, pair_list, walls, settings, scratch: stepping.advance_spheres):
+        elements, pair_list, walls, settings, scratch, ghosts: stepping.advance_spheres):
         gathered at each call, so they follow a rebuild or a changed setting."""
         b = self.bodies
         e = self.elements
@@ -390,12 +390,14 @@ class Simulation:
                     self.distance_min_blockiness, self.with_tangential, self.with_rolling,
                     CLIP_NORMAL_FORCE, self.gravity, self.dt, 0.5 * self.skin,
                     MAX_OVERLAP_FRACTION)
-        return bodies, elements, pair_list, walls, settings, self._scratch
+        ghosts = self.domain.kernel_args if self.domain.parallel else serial_ghosts(bodies)
+        return bodies, elements, pair_list, walls, settings, self._scratch, ghosts
 
     def _run_kernel(self, max_steps: int, start: int) -> tuple[int, bool]:
         """One call of the step kernel; books its time under "forces", takes its
-        counters and stops the run on a blow-up overlap. Returns (steps completed,
-        rebuild pending)."""
+        counters and stops the run on a blow-up overlap (one rank; K ranks agree on it
+        first). Returns (steps completed, rebuild pending: on K ranks this rank's
+        wish)."""
         started = time.perf_counter()
         done, rebuild, failures = self._advance(max_steps, start, *self._kernel_args())
         self.timings["forces"] += time.perf_counter() - started
@@ -410,8 +412,7 @@ class Simulation:
         s.elastic_energy = float(pair_stats[STAT_ELASTIC_ENERGY] + wall_stats[STAT_ELASTIC_ENERGY])
         self.step_index += done
         self.time = self.step_index * self.dt
-        if not rebuild:
-            self._check_overlaps(pair_stats, wall_stats)
+        self._check_overlaps(pair_stats, wall_stats)
         return done, rebuild
 
     def _compute_forces(self) -> None:
@@ -432,11 +433,16 @@ class Simulation:
 
     def step(self, count: int = 1) -> None:
         """Advance `count` steps of dt (collective over the ranks)."""
-        if self.domain.parallel or self.phase_timings:
+        if self.phase_timings:
             for _ in range(count):
                 self._step_in_phases()
-            return
-        # one rank: every stretch between two rebuilds (or health checks) in one call
+        elif self.domain.parallel:
+            self._step_ranks(count)
+        else:
+            self._step_one_rank(count)
+
+    def _step_one_rank(self, count: int) -> None:
+        """Every stretch between two rebuilds (or health checks) in one kernel call."""
         remaining = count
         start = START_NEW
         while remaining > 0:
@@ -450,19 +456,45 @@ class Simulation:
             if done and self.step_index % CHECK_EVERY == 0:
                 self.check_health()
 
-    def _step_in_phases(self) -> None:
-        """One step as separate kernel calls: the first half (stepping.begin_step), the
-        rebuild or ghost refresh, then forces and the closing kick."""
-        started = time.perf_counter()
-        bodies, _, _, _, settings, _ = self._kernel_args()
-        moved = begin_step(bodies, settings)
-        self.timings["integration"] += time.perf_counter() - started
-        started = time.perf_counter()
-        if self._agree(bool(moved)):
-            self._rebuild()
-        elif self.domain.parallel:
-            self.domain.refresh_ghosts()
+    def _step_ranks(self, count: int) -> None:
+        """K ranks: one kernel call and one Alltoallv a step. A call ends after the
+        next step's first half with its ghost refresh message packed (stepping); the
+        exchange is also the agreement on rebuilding and on a blow-up overlap. The call
+        that ends a step() or precedes a health check stops at the step's end."""
+        remaining = count
+        begun = False
+        wish = False
+        while remaining > 0:
+            if not begun:
+                wish = self._run_kernel(1, START_NEW)[1]  # the first half only
+            started = time.perf_counter()
+            rebuild = self._agree(wish, *self.domain.exchange_packed())
             self.timings["communication"] += time.perf_counter() - started
+            start = START_UNPACK
+            if rebuild:
+                self._rebuild()
+                start = START_FINISH
+            at_end = remaining == 1 or (self.step_index + 1) % CHECK_EVERY == 0
+            done, wish = self._run_kernel(1 if at_end else 2, start)
+            remaining -= done
+            begun = not at_end
+            if self.step_index % CHECK_EVERY == 0:
+                self.check_health()
+
+    def _step_in_phases(self) -> None:
+        """One step as separate kernel calls, each timed: the first half
+        (stepping.begin_step), the rebuild or ghost refresh, then forces and the closing
+        kick."""
+        started = time.perf_counter()
+        bodies, _, _, _, settings, _, _ = self._kernel_args()
+        moved = bool(begin_step(bodies, settings))
+        self.timings["integration"] += time.perf_counter() - started
+        if self.domain.parallel:
+            started = time.perf_counter()
+            moved = self._agree(moved, *self.domain.refresh_ghosts(moved, self._worst_overlap))
+            self.timings["communication"] += time.perf_counter() - started
+        if moved:
+            self._rebuild()
         self._run_kernel(1, START_FINISH)
         if self.step_index % CHECK_EVERY == 0:
             self.check_health()
@@ -517,7 +549,7 @@ class Simulation:
 
     def _check_overlaps(self, pair_stats: np.ndarray, wall_stats: np.ndarray) -> None:
         """Record this evaluation's deepest overlap; on one rank stop at once, on several
-        the ranks agree on it in the next step's single reduction (`_agree`)."""
+        the ranks agree on it in the next ghost refresh (`_agree`)."""
         self._worst_overlap = max(pair_stats[STAT_MAX_OVERLAP_RATIO],
                                   wall_stats[STAT_MAX_OVERLAP_RATIO])
         self._worst_overlap_what = ""
@@ -532,18 +564,16 @@ class Simulation:
             if not self.domain.parallel:
                 self._raise_overlap(self._worst_overlap, self._worst_overlap_what)
 
-    def _agree(self, moved: bool) -> bool:
-        """One reduction per step: whether any rank must rebuild, and the deepest overlap
-        of the previous evaluation anywhere (stops every rank together). Returns the
-        rebuild decision."""
-        if not self.domain.parallel:
-            return moved
-        agreed = self.domain.max(np.array([1.0 if moved else 0.0, self._worst_overlap]))
-        if agreed[1] > MAX_OVERLAP_FRACTION:
+    def _agree(self, wish: bool, others_rebuild: bool, others_overlap: float) -> bool:
+        """After the ghost refresh, whose header carried every rank's wish to rebuild and
+        deepest overlap: stop every rank together on a blow-up overlap anywhere; True
+        when some rank must rebuild."""
+        deepest = max(self._worst_overlap, others_overlap)
+        if deepest > MAX_OVERLAP_FRACTION:
             what = " / ".join(sorted({t for t in self.domain.comm.allgather(
                 self._worst_overlap_what) if t}))
-            self._raise_overlap(float(agreed[1]), what)
-        return bool(agreed[0] > 0.0)
+            self._raise_overlap(deepest, what)
+        return bool(wish or others_rebuild)
 
     def _raise_overlap(self, worst: float, what: str) -> None:
         raise RunError(

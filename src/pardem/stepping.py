@@ -9,8 +9,14 @@ step's forces: the caller rebuilds, then resumes the step with START_FINISH) or 
 step whose deepest overlap exceeds the blow-up limit (the caller reports it). On one
 rank `Simulation.step` runs the whole stretch between two rebuilds in one call: one
 Numba dispatch instead of about ten a step, which in a dense sphere bed was a fifth of
-the step (benchmarks/README.md, "Fused steps"). On K ranks each step is `begin_step`,
-the ghost refresh (MPI, in Python), then `advance_*(1, START_FINISH, ...)`.
+the step (benchmarks/README.md, "Fused steps").
+
+On K ranks (`ghosts` from Domain.bind_ghosts) a call stops after each first half, once
+it has packed the ghost refresh message with its header (pardem.parallel.refresh: this
+rank's wish to rebuild, its deepest overlap); the caller makes the one Alltoallv of the
+step and goes on with START_UNPACK (the ghosts' new state, then forces, the closing
+kick and the next first half) or, when some rank wants it, rebuilds and goes on with
+START_FINISH. One kernel call and one collective a step.
 
 The two variants are one inlined loop (`_advance`) with a constant that picks the pair
 sweep (forces.sweep): Numba drops the other branch inside the inlined body, so the sphere
@@ -28,12 +34,14 @@ from pardem.forces.sweep import (PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS, STAT_FA
                                  STAT_MAX_OVERLAP_RATIO, WALL_SCRATCH_ROWS, _pair_sweep,
                                  _sphere_pair_sweep, _wall_sweep, reset_stats)
 from pardem.jit import kernel
+from pardem.parallel.refresh import pack_refresh, unpack_refresh
 from pardem.shapes.quaternion import quats_to_matrices
 
 # Where a call starts (argument `start`).
 START_NEW = 0      # a new step: kick, drift, ...
 START_FINISH = 1   # the step in progress after its rebuild or ghost refresh: forces, kick
 START_FORCES = 2   # forces at the present state only, no kick, no step (set-up)
+START_UNPACK = 3   # K ranks: the step in progress after its refresh message arrived
 
 
 @kernel(inline="always")
@@ -112,6 +120,12 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
 
 
 @kernel(inline="always")
+def _deepest_overlap(pair_list, walls):
+    """The last force evaluation's deepest overlap ratio (pairs and walls)."""
+    return max(pair_list[6][STAT_MAX_OVERLAP_RATIO], walls[7][STAT_MAX_OVERLAP_RATIO])
+
+
+@kernel(inline="always")
 def _end(bodies, pair_list, walls, settings):
     """After a force evaluation: the closing kick(dt/2); True when an overlap went beyond
     the blow-up limit (the caller stops the run)."""
@@ -123,21 +137,38 @@ def _end(bodies, pair_list, walls, settings):
     n = n_owned
     kick(velocity[:n], angular_momentum[:n], force[:n], torque[:n], inv_mass[:n], gravity,
          0.5 * dt)
-    return max(pair_list[6][STAT_MAX_OVERLAP_RATIO],
-               walls[7][STAT_MAX_OVERLAP_RATIO]) > max_overlap_ratio
+    return _deepest_overlap(pair_list, walls) > max_overlap_ratio
+
+
+@kernel(inline="always")
+def _pack(ghosts, rebuild, pair_list, walls):
+    """The ghost refresh message of this rank (K ranks; nothing on one)."""
+    (parallel, targets, send_rows, send_row_start, send_at, recv_row_start, recv_at, rank,
+     send_buffer, recv_buffer) = ghosts
+    if parallel:
+        pack_refresh(targets, send_rows, send_row_start, send_at, rank,
+                     1.0 if rebuild else 0.0, _deepest_overlap(pair_list, walls),
+                     send_buffer)
 
 
 @kernel(inline="always")
 def _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
-             spheres):
+             ghosts, spheres):
     done = 0
     failures = 0.0
     forces_due = start != START_NEW
+    parallel = ghosts[0]
+    if start == START_UNPACK:
+        unpack_refresh(ghosts[9], ghosts[5], ghosts[6], ghosts[7], bodies[0], ghosts[1])
     while True:
         if not forces_due:
             if done == max_steps:
                 break
-            if _begin(bodies, settings):
+            moved = _begin(bodies, settings)
+            if parallel:
+                _pack(ghosts, moved, pair_list, walls)
+                return done, moved, failures
+            if moved:
                 return done, True, failures
         forces_due = False
         failures += _forces(bodies, elements, pair_list, walls, settings, scratch, spheres)
@@ -145,12 +176,14 @@ def _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scr
             return 0, False, failures
         done += 1
         if _end(bodies, pair_list, walls, settings):
+            _pack(ghosts, False, pair_list, walls)  # the others learn of the blow-up
             break
     return done, False, failures
 
 
 @kernel
-def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settings, scratch):
+def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
+                    ghosts):
     """Up to max_steps steps of a scene whose elements are all spheres (forces.sweep's
     _sphere_pair_sweep: the solver settings and workspaces are unused). Returns (steps
     completed, rebuild pending, solver failures summed over the steps). The arguments
@@ -169,17 +202,25 @@ def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settin
                    with_tangential, with_rolling, clip_attraction, gravity, dt,
                    half_skin, max_overlap_ratio)
         scratch   scratch_arrays()
+        ghosts    (parallel, targets, send_rows, send_row_start, send_at,
+                   recv_row_start, recv_at, rank, send_buffer, recv_buffer):
+                   Domain.bind_ghosts on K ranks, serial_ghosts() on one
+
+    On K ranks a call returns after the first half that follows its last complete
+    step (done < max_steps), with the refresh message packed; `rebuild pending` is then
+    this rank's own wish.
     """
     return _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
-                    True)
+                    ghosts, True)
 
 
 @kernel
-def advance_general(max_steps, start, bodies, elements, pair_list, walls, settings, scratch):
+def advance_general(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
+                    ghosts):
     """advance_spheres for any scene (forces.sweep's _pair_sweep: box test, midway-point
     solve)."""
     return _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
-                    False)
+                    ghosts, False)
 
 
 def scratch_arrays() -> tuple[np.ndarray, ...]:
@@ -191,6 +232,17 @@ def scratch_arrays() -> tuple[np.ndarray, ...]:
     return (np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
             np.zeros((max(PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS), 3)),
             np.zeros((WALL_SCRATCH_ROWS, 3)))
+
+
+def serial_ghosts(bodies: tuple) -> tuple:
+    """The step kernels' `ghosts` on one rank: no refresh message (the arrays are only
+    there to give the tuple the type of Domain.bind_ghosts')."""
+    position, quaternion, predicted_velocity, predicted_angular_velocity = (
+        bodies[1], bodies[3], bodies[11], bodies[12])
+    no_rows = np.zeros(1, dtype=np.int64)
+    return (False, (position, quaternion, predicted_velocity, predicted_angular_velocity),
+            no_rows[:0], no_rows, no_rows[:0], no_rows, no_rows[:0], 0, np.empty(0),
+            np.empty(0))
 
 
 def select_advance(elem_params: np.ndarray):

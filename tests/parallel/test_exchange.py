@@ -237,7 +237,7 @@ def test_ghosts_are_exactly_the_bodies_within_the_halo_whole_and_refresh_bit_exa
                                           bodies[name][ghost_rows], err_msg=name)
     assert plan.send_buffer is send_buffer and plan.recv_buffer is recv_buffer
     assert {name: id(with_ghosts[name]) for name in with_ghosts} == identities
-    assert plan.refresh_bytes_sent == plan.send_rows.size * 13 * 8
+    assert plan.refresh_bytes_sent == (plan.send_rows.size * 13 + 2 * (comm.size - 1)) * 8
 
 
 @pytest.mark.mpi(min_size=3)

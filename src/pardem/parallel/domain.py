@@ -39,6 +39,7 @@ class Domain:
             raise InputError(file, "simulation.decomposition_axis", str(exc)) from None
         self.plan = None
         self.refresh_targets: tuple[np.ndarray, ...] = ()
+        self.kernel_args: tuple = ()  # the step kernels' `ghosts` (bind_ghosts)
         self.bytes_exchanged = 0
 
     @property
@@ -115,23 +116,34 @@ class Domain:
         return with_ghosts, len(owned["id"]), moved.pair_history, moved.wall_history
 
     def bind_ghosts(self, arrays: dict[str, np.ndarray]) -> None:
-        """After redistribute: the body arrays (owned rows, then ghosts) that
-        refresh_ghosts will write the ghosts' state into."""
+        """After redistribute: the body arrays (owned rows, then ghosts) that the ghost
+        refresh writes the owners' state into."""
         if self.comm is None:
             return
         from pardem.parallel.exchange import refresh_views
 
-        self.refresh_targets = refresh_views(self.plan, arrays)
+        plan = self.plan
+        self.refresh_targets = refresh_views(plan, arrays)
+        self.kernel_args = (True, self.refresh_targets, plan.send_rows, plan.send_row_start,
+                            plan.send_at, plan.recv_row_start, plan.recv_at, self.rank,
+                            plan.send_buffer, plan.recv_buffer)
 
-    def refresh_ghosts(self) -> None:
+    def refresh_ghosts(self, rebuild: bool = False, overlap: float = 0.0) -> tuple[bool, float]:
         """The ghosts' pose and predicted velocities from their owners (the arrays of
-        bind_ghosts)."""
-        if self.comm is None or self.plan is None:
-            return
+        bind_ghosts), with this rank's wish to rebuild and deepest overlap ratio for the
+        others. Returns (another rank wants a rebuild, their deepest overlap ratio)."""
         from pardem.parallel.exchange import refresh_ghosts
 
-        refresh_ghosts(self.plan, self.refresh_targets)
         self.bytes_exchanged += self.plan.refresh_bytes_sent
+        return refresh_ghosts(self.plan, self.refresh_targets, rebuild, overlap)
+
+    def exchange_packed(self) -> tuple[bool, float]:
+        """refresh_ghosts for messages a step kernel has packed (kernel_args), which the
+        next step kernel call unpacks."""
+        plan = self.plan
+        plan.comm.Alltoallv(*plan.refresh_messages)
+        self.bytes_exchanged += plan.refresh_bytes_sent
+        return plan.received_headers()
 
     def rebalance(self, coordinate: np.ndarray, cost: np.ndarray) -> None:
         """Move the slab boundaries to the cost quantiles (LAMMPS `balance shift`)."""

@@ -18,7 +18,8 @@ from mpi4py import MPI
 
 from pardem.contact.broad import ELEMENT_BITS
 from pardem.contact.history import ContactHistory
-from pardem.jit import kernel
+from pardem.parallel.refresh import (HEADER_OVERLAP, HEADER_REBUILD, REFRESH_HEADER,
+                                     pack_refresh_call, unpack_refresh_call)
 from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
 
 # The pose and velocity state a ghost needs between rebuilds (bodies.py names).
@@ -240,7 +241,9 @@ class GhostPlan:
     """Which owned rows go to which rank as ghosts; reused until the next rebuild.
 
     Ghost rows follow the owned rows, grouped by source rank and, within a source, in
-    its owned-row order (by id after a migration).
+    its owned-row order (by id after a migration). The refresh message layout is
+    pardem.parallel.refresh's: offsets in float64 of each rank's message (header
+    first), row ranges by rank.
     """
 
     comm: MPI.Comm
@@ -249,13 +252,17 @@ class GhostPlan:
     send_counts: np.ndarray    # (K,) rows to each rank
     recv_counts: np.ndarray    # (K,) ghost rows from each rank
     refresh_names: tuple[str, ...] = ()
-    refresh_columns: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=np.int64))
-    send_buffer: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
-    recv_buffer: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
-    full_row_bytes: int = 0
-    # refresh_ghosts' Alltoallv message specs and column widths, made with the buffers
-    refresh_messages: tuple = ()
     refresh_widths: tuple[int, ...] = ()
+    full_row_bytes: int = 0
+    # made with the buffers by exchange_ghosts
+    send_row_start: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=np.int64))
+    recv_row_start: np.ndarray = field(default_factory=lambda: np.zeros(1, dtype=np.int64))
+    send_at: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    recv_at: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    send_buffer: np.ndarray = field(default_factory=lambda: np.empty(0))
+    recv_buffer: np.ndarray = field(default_factory=lambda: np.empty(0))
+    refresh_messages: tuple = ()  # the Alltoallv's buffer specs
+    header_at: tuple[int, ...] = ()  # where the other ranks' headers are in recv_buffer
 
     @property
     def n_ghost(self) -> int:
@@ -268,6 +275,18 @@ class GhostPlan:
     @property
     def full_bytes_sent(self) -> int:
         return int(self.send_rows.size * self.full_row_bytes)
+
+    def received_headers(self) -> tuple[bool, float]:
+        """From the last refresh: whether another rank wants a rebuild, and the deepest
+        overlap ratio it reported (a loop over the few headers: NumPy's fancy indexing
+        cost 5 us a step)."""
+        buffer = self.recv_buffer
+        rebuild = 0.0
+        overlap = 0.0
+        for at in self.header_at:
+            rebuild = max(rebuild, buffer[at + HEADER_REBUILD])
+            overlap = max(overlap, buffer[at + HEADER_OVERLAP])
+        return bool(rebuild > 0.0), float(overlap)
 
 
 def ghost_destinations(decomposition: SlabDecomposition, rank: int, coordinate: np.ndarray,
@@ -322,44 +341,21 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
         widths.append(int(np.prod(with_ghosts[name].shape[1:], dtype=np.int64)))
     plan.refresh_names = tuple(refresh_names)
     plan.refresh_widths = tuple(widths)
-    plan.refresh_columns = np.concatenate([[0], np.cumsum(widths)]).astype(np.int64)
-    total_width = int(plan.refresh_columns[-1])
-    plan.send_buffer = np.empty((plan.send_rows.size, total_width))
-    plan.recv_buffer = np.empty((plan.n_ghost, total_width))
-    send_counts = plan.send_counts * total_width
-    recv_counts = plan.recv_counts * total_width
+    others = np.arange(plan.comm.size) != plan.comm.rank
+    send_length = np.where(others, REFRESH_HEADER + plan.send_counts * sum(widths), 0)
+    recv_length = np.where(others, REFRESH_HEADER + plan.recv_counts * sum(widths), 0)
+    plan.send_row_start = np.concatenate([[0], np.cumsum(plan.send_counts)]).astype(np.int64)
+    plan.recv_row_start = np.concatenate([[0], np.cumsum(plan.recv_counts)]).astype(np.int64)
+    plan.send_at = _displacements(send_length)
+    plan.recv_at = _displacements(recv_length)
+    plan.header_at = tuple(int(at) for at in plan.recv_at[others])
+    plan.send_buffer = np.zeros(int(send_length.sum()))
+    plan.recv_buffer = np.zeros(int(recv_length.sum()))
     plan.refresh_messages = (
-        [plan.send_buffer, (send_counts.tolist(), _displacements(send_counts).tolist()),
-         MPI.DOUBLE],
-        [plan.recv_buffer, (recv_counts.tolist(), _displacements(recv_counts).tolist()),
-         MPI.DOUBLE])
+        [plan.send_buffer, (send_length.tolist(), plan.send_at.tolist()), MPI.DOUBLE],
+        [plan.recv_buffer, (recv_length.tolist(), plan.recv_at.tolist()), MPI.DOUBLE])
     plan.full_row_bytes = row_bytes
     return with_ghosts
-
-
-@kernel
-def _pack_refresh(sources, rows, out):
-    """out[k] = the row rows[k] of every array of `sources` side by side (the refresh's
-    send block)."""
-    column = 0
-    for source in sources:
-        width = source.shape[1]
-        for k in range(rows.size):
-            for c in range(width):
-                out[k, column + c] = source[rows[k], c]
-        column += width
-
-
-@kernel
-def _unpack_refresh(received, n_owned, targets):
-    """The inverse of _pack_refresh into the ghost rows n_owned... of `targets`."""
-    column = 0
-    for target in targets:
-        width = target.shape[1]
-        for k in range(received.shape[0]):
-            for c in range(width):
-                target[n_owned + k, c] = received[k, column + c]
-        column += width
 
 
 def refresh_views(plan: GhostPlan, arrays: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
@@ -375,11 +371,18 @@ def refresh_views(plan: GhostPlan, arrays: dict[str, np.ndarray]) -> tuple[np.nd
     return tuple(views)
 
 
-def refresh_ghosts(plan: GhostPlan, views: tuple[np.ndarray, ...]) -> None:
+def refresh_ghosts(plan: GhostPlan, views: tuple[np.ndarray, ...], rebuild: bool = False,
+                   overlap: float = 0.0) -> tuple[bool, float]:
     """Overwrite the ghost rows of `views` (refresh_views) in place with the owners'
-    current values: one Alltoallv of the packed float64 block, with the buffers and
-    message specs exchange_ghosts made for the plan; packing and unpacking are one Numba
-    call each (per-array NumPy copies cost four times the message on 2 ranks)."""
-    _pack_refresh(views, plan.send_rows, plan.send_buffer)
+    current values, and tell the other ranks `rebuild` and `overlap` (the refresh
+    header): one Alltoallv of the float64 messages pardem.parallel.refresh lays out, in
+    the buffers exchange_ghosts made for the plan. Returns what the others told
+    (GhostPlan.received_headers). The step kernels do the packing themselves
+    (pardem.stepping); this is the per-phase path's."""
+    rank = plan.comm.rank
+    pack_refresh_call(views, plan.send_rows, plan.send_row_start, plan.send_at, rank,
+                      1.0 if rebuild else 0.0, float(overlap), plan.send_buffer)
     plan.comm.Alltoallv(*plan.refresh_messages)
-    _unpack_refresh(plan.recv_buffer, plan.n_owned, views)
+    unpack_refresh_call(plan.recv_buffer, plan.recv_row_start, plan.recv_at, rank,
+                        plan.n_owned, views)
+    return plan.received_headers()
