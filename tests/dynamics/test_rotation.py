@@ -2,7 +2,7 @@
 import numpy as np
 from numba import njit
 
-from pardem.dynamics.rotation import SMALL_ANGLE, cos_sin, quat_renormalize
+from pardem.dynamics.rotation import SMALL_ANGLE, cos_sin, cos_sinc_of_square, quat_renormalize
 
 
 @njit
@@ -57,3 +57,26 @@ def test_renormalization_brings_near_unit_quaternions_to_unit_length():
     far = np.array([[2.0, 0.0, 0.0, 0.0], [0.1, 0.1, 0.1, 0.1]])  # not near unit: divides
     _renormalize_all(far)
     np.testing.assert_allclose(far, [[1.0, 0, 0, 0], [0.5, 0.5, 0.5, 0.5]], rtol=1e-15)
+
+
+@njit
+def _cos_sinc_all(squares, out):
+    for k in range(squares.shape[0]):
+        out[k, 0], out[k, 1] = cos_sinc_of_square(squares[k])
+
+
+def test_cos_and_sinc_from_the_squared_angle_agree_with_the_library():
+    rng = np.random.default_rng(8)
+    angles = np.concatenate([rng.uniform(0.0, 2.0 * SMALL_ANGLE, 20000),
+                             SMALL_ANGLE * np.logspace(-12, 0, 200),
+                             [0.0, SMALL_ANGLE, SMALL_ANGLE * 1.0001, 0.5, 3.0]])
+    out = np.empty((len(angles), 2))
+    _cos_sinc_all(angles * angles, out)
+    sinc = np.sinc(angles / np.pi)  # sin(x) / x, 1 at 0
+    cos_ulps = np.abs(out[:, 0] - np.cos(angles)) / np.spacing(np.cos(angles))
+    sinc_ulps = np.abs(out[:, 1] - sinc) / np.spacing(sinc)
+    # the square of the angle is itself rounded: a relative 1e-16 in x^2 moves cos by
+    # less than an ulp and sin(x) / x by far less
+    assert cos_ulps.max() <= 2.0
+    assert sinc_ulps.max() <= 2.0
+    assert out[-5, 0] == 1.0 and out[-5, 1] == 1.0

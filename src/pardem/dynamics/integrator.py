@@ -27,9 +27,10 @@ of the world angular momentum.
 import numpy as np
 
 from pardem.jit import kernel
-from pardem.dynamics.rotation import (cos_sin, quat_multiply, quat_multiply_conjugate,
-                                      quat_renormalize, quat_rotate_inverse_xyz,
-                                      quat_rotate_xyz, quat_turn_about_own_axis)
+from pardem.dynamics.rotation import (cos_sin, cos_sinc_of_square, quat_multiply,
+                                      quat_multiply_conjugate, quat_renormalize,
+                                      quat_rotate_inverse_xyz, quat_rotate_xyz,
+                                      quat_turn_about_own_axis)
 
 
 @kernel
@@ -84,16 +85,15 @@ def _is_spherical_top(inv_inertia):
 def rotate_spherical_top(q, angular_momentum, inv_moment, dt):
     """Exact free rotation of a body with three equal principal moments (a sphere, a
     cube-like superquadric): it turns at the constant omega = L / I about the fixed world
-    axis L, so q <- exp(omega dt / 2) (x) q in one step instead of NO_SQUISH's five."""
+    axis L, so q <- exp(omega dt / 2) (x) q in one step instead of NO_SQUISH's five. The
+    half angle x = |omega| dt / 2 enters only as x^2 (rotation.cos_sinc_of_square), so
+    the turn takes no root and no division."""
     wx = angular_momentum[0] * inv_moment
     wy = angular_momentum[1] * inv_moment
     wz = angular_momentum[2] * inv_moment
-    rate = np.sqrt(wx * wx + wy * wy + wz * wz)
-    if rate == 0.0:
-        return
-    half = 0.5 * rate * dt
-    c, s = cos_sin(half)
-    s /= rate
+    half_dt = 0.5 * dt
+    c, sinc = cos_sinc_of_square((wx * wx + wy * wy + wz * wz) * (half_dt * half_dt))
+    s = sinc * half_dt  # sin(x) / |omega|
     ax, ay, az = s * wx, s * wy, s * wz
     w, x, y, z = q[0], q[1], q[2], q[3]
     q[0] = c * w - ax * x - ay * y - az * z

@@ -124,6 +124,23 @@ def cos_sin(angle):
     return cosine, sine
 
 
+@kernel(inline="always")
+def cos_sinc_of_square(angle2):
+    """(cos(x), sin(x) / x) from angle2 = x^2 >= 0: for x <= SMALL_ANGLE cos_sin's
+    polynomials, sin's divided by x, so neither x nor the division is needed (a
+    spherical top's turn then takes no root: the longest link of the integrator's chain
+    of operations); beyond, the library's values."""
+    if angle2 > SMALL_ANGLE * SMALL_ANGLE:
+        angle = np.sqrt(angle2)
+        return np.cos(angle), np.sin(angle) / angle
+    a2 = angle2
+    cosine = 1.0 - 0.5 * a2 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (
+        1.0 - a2 * (1.0 / 56.0))))
+    sinc = 1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (
+        1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0))))
+    return cosine, sinc
+
+
 @kernel
 def quat_turn_about_own_axis(q, axis, angle):
     """q <- q (x) (cos(angle/2), sin(angle/2) e_axis): turn the frame by angle about its
