@@ -140,6 +140,23 @@ def test_migration_from_one_rank_holding_everything_and_into_one_slab():
 
 
 @pytest.mark.mpi(min_size=2)
+def test_migration_where_no_body_changes_rank_sends_nothing_and_sorts_by_id():
+    from mpi4py import MPI
+
+    from pardem.parallel.slabs import SlabDecomposition
+
+    comm = MPI.COMM_WORLD
+    bodies = global_bodies(500, seed=11)
+    assert np.any(np.diff(bodies["id"]) < 0)  # rows not in id order
+    pair, wall = global_histories(bodies, 700, seed=12)
+    owner = SlabDecomposition.equal(AXIS, LO, HI, comm.size).owner_of(
+        bodies["position"][:, AXIS])
+    check_migration(comm, bodies, pair, wall, owner)
+    _, result = migrated_share(comm, bodies, pair, wall, owner)
+    assert result.bodies_sent == 0 and result.bytes_sent == 0
+
+
+@pytest.mark.mpi(min_size=2)
 def test_migration_with_no_bodies_anywhere():
     from mpi4py import MPI
 

@@ -151,14 +151,17 @@ def _kept_history(history: ContactHistory, body_sides: int,
     return history.involving(owned_ids_sorted, body_sides)
 
 
-def _raise_if_outside(comm: MPI.Comm, decomposition: SlabDecomposition, ids: np.ndarray,
-                      outside: np.ndarray) -> None:
-    """Collective: every rank raises OutsideDomainError naming all lost bodies."""
-    local = np.array([np.count_nonzero(outside)], dtype=np.int64)
-    total = np.zeros(1, dtype=np.int64)
+def _count_leaving(comm: MPI.Comm, decomposition: SlabDecomposition, ids: np.ndarray,
+                   owner: np.ndarray) -> int:
+    """Collective: the number of bodies that change rank, over all ranks; every rank
+    raises OutsideDomainError naming all lost bodies when a centre left the domain."""
+    outside = owner < 0
+    local = np.array([np.count_nonzero(outside), np.count_nonzero(owner != comm.rank)],
+                     dtype=np.int64)
+    total = np.zeros(2, dtype=np.int64)
     comm.Allreduce(local, total)
     if total[0] == 0:
-        return
+        return int(total[1])
     # Error path only: a pickled gather of the few lost ids is fine here.
     lost = np.sort(np.concatenate(comm.allgather(ids[outside])).astype(np.int64))
     raise OutsideDomainError(lost, decomposition.axis, decomposition.lo, decomposition.hi)
@@ -183,7 +186,13 @@ def migrate(comm: MPI.Comm, decomposition: SlabDecomposition,
         raise ValueError(f"{decomposition.ranks} slabs for {ranks} ranks")
     ids = np.asarray(arrays["id"], dtype=np.int64)
     owner = decomposition.slab_index(arrays["position"][:, decomposition.axis])
-    _raise_if_outside(comm, decomposition, ids, owner < 0)
+    if _count_leaving(comm, decomposition, ids, owner) == 0:
+        # No body changes rank anywhere (most rebuilds): no messages, and every history
+        # row still involves an owned body (the pair list has no ghost-ghost pairs).
+        if np.any(ids[1:] < ids[:-1]):
+            order = np.argsort(ids, kind="stable")
+            arrays = {name: np.ascontiguousarray(array[order]) for name, array in arrays.items()}
+        return Migration(arrays, pair_history, wall_history, 0, 0)
 
     moving = np.flatnonzero(owner != me)
     moving = moving[np.argsort(owner[moving], kind="stable")]
