@@ -94,37 +94,56 @@ def _sweep_cells(position, bound_radius, global_id, id_order, id_rank, n_owned, 
     global sort follows. Writes at most out_pairs.shape[0] pairs; returns how many
     there are (the caller retries with room for all when that is more).
 
+    The bodies are read from copies in cell order, so three cells adjacent in z are
+    one run of memory: nine runs a row, not 27 cells of scattered rows.
+
     A pair is taken from the row with the lower global id only, so it appears once.
     """
     n = position.shape[0]
     capacity = out_pairs.shape[0]
+    x = np.empty(n)
+    y = np.empty(n)
+    z = np.empty(n)
+    radius = np.empty(n)
+    rank_in_cell_order = np.empty(n, dtype=np.int64)
+    id_in_cell_order = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        j = rows_by_cell[k]
+        x[k], y[k], z[k] = position[j, 0], position[j, 1], position[j, 2]
+        radius[k] = bound_radius[j] + skin
+        rank_in_cell_order[k] = id_rank[j]
+        id_in_cell_order[k] = global_id[j]
     found = 0
     for r in range(n):
         i = id_order[r]
         first = found
+        xi, yi, zi = position[i, 0], position[i, 1], position[i, 2]
+        radius_i = bound_radius[i]
+        ghost_i = i >= n_owned
         c = cell_of_row[i]
         cz = c % dims[2]
         cy = (c // dims[2]) % dims[1]
         cx = c // (dims[1] * dims[2])
+        z_lo = max(cz - 1, 0)
+        z_hi = min(cz + 1, dims[2] - 1)
         for ox in range(max(cx - 1, 0), min(cx + 2, dims[0])):
             for oy in range(max(cy - 1, 0), min(cy + 2, dims[1])):
-                for oz in range(max(cz - 1, 0), min(cz + 2, dims[2])):
-                    other = (ox * dims[1] + oy) * dims[2] + oz
-                    for k in range(cell_start[other], cell_start[other + 1]):
+                column = (ox * dims[1] + oy) * dims[2]
+                for k in range(cell_start[column + z_lo], cell_start[column + z_hi + 1]):
+                    if rank_in_cell_order[k] <= r:
+                        continue
+                    reach = radius_i + radius[k]
+                    dx = x[k] - xi
+                    dy = y[k] - yi
+                    dz = z[k] - zi
+                    if dx * dx + dy * dy + dz * dz <= reach * reach:
                         j = rows_by_cell[k]
-                        if id_rank[j] <= r or global_id[j] == global_id[i]:
+                        if (ghost_i and j >= n_owned) or id_in_cell_order[k] == global_id[i]:
                             continue
-                        if i >= n_owned and j >= n_owned:
-                            continue
-                        reach = bound_radius[i] + bound_radius[j] + skin
-                        dx = position[j, 0] - position[i, 0]
-                        dy = position[j, 1] - position[i, 1]
-                        dz = position[j, 2] - position[i, 2]
-                        if dx * dx + dy * dy + dz * dz <= reach * reach:
-                            if found < capacity:
-                                out_pairs[found, 0] = i
-                                out_pairs[found, 1] = j
-                            found += 1
+                        if found < capacity:
+                            out_pairs[found, 0] = i
+                            out_pairs[found, 1] = j
+                        found += 1
         # this row's partners by id: a short insertion sort
         for a in range(first + 1, min(found, capacity)):
             j = out_pairs[a, 1]
