@@ -101,18 +101,42 @@ def _is_centred_sphere(params: np.ndarray, offset: np.ndarray) -> bool:
                 and not np.any(offset))
 
 
-@dataclass
 class StepStatistics:
-    """Counters of the latest force evaluation and of the run so far."""
+    """Counters of the latest force evaluation, read from the step kernel's stat arrays
+    when asked (converting them after every call cost a few us a step on K ranks), and
+    of the run so far."""
 
-    contacts: int = 0
-    wall_contacts: int = 0
-    solves: int = 0
-    iterations: int = 0
-    solver_failures: int = 0      # this evaluation
-    total_solver_failures: int = 0
-    rebuilds: int = 0
-    elastic_energy: float = 0.0
+    def __init__(self, pair_stats: np.ndarray, wall_stats: np.ndarray):
+        self._pair_stats = pair_stats
+        self._wall_stats = wall_stats
+        self.total_solver_failures = 0
+        self.rebuilds = 0
+
+    @property
+    def contacts(self) -> int:
+        return int(self._pair_stats[STAT_CONTACTS])
+
+    @property
+    def wall_contacts(self) -> int:
+        return int(self._wall_stats[STAT_CONTACTS])
+
+    @property
+    def solves(self) -> int:
+        return int(self._pair_stats[STAT_SOLVES])
+
+    @property
+    def iterations(self) -> int:
+        return int(self._pair_stats[STAT_ITERATIONS])
+
+    @property
+    def solver_failures(self) -> int:
+        """Of this evaluation."""
+        return int(self._pair_stats[STAT_FAILURES])
+
+    @property
+    def elastic_energy(self) -> float:
+        return float(self._pair_stats[STAT_ELASTIC_ENERGY]
+                     + self._wall_stats[STAT_ELASTIC_ENERGY])
 
 
 class Simulation:
@@ -197,12 +221,12 @@ class Simulation:
         self.gravity = np.asarray(scene.simulation.gravity, dtype=np.float64)
         # skip pairs proven apart (forces.sweep); exact up to the solver tolerance
         self.separation_budget = True
-        self.stats = StepStatistics()
         self.pair_history = ContactHistory.empty()
         self.wall_history = ContactHistory.empty()
         self._pair_stats = new_stats()
         self._body_rot = np.empty((0, 3, 3))
         self._wall_stats = new_stats()
+        self.stats = StepStatistics(self._pair_stats, self._wall_stats)
         self._peak_kinetic = 0.0
         self._reference_energy: float | None = None
         self._worst_overlap = 0.0
@@ -401,18 +425,10 @@ class Simulation:
         started = time.perf_counter()
         done, rebuild, failures = self._advance(max_steps, start, *self._kernel_args())
         self.timings["forces"] += time.perf_counter() - started
-        pair_stats, wall_stats = self._pair_stats, self._wall_stats
-        s = self.stats
-        s.contacts = int(pair_stats[STAT_CONTACTS])
-        s.wall_contacts = int(wall_stats[STAT_CONTACTS])
-        s.solves = int(pair_stats[STAT_SOLVES])
-        s.iterations = int(pair_stats[STAT_ITERATIONS])
-        s.solver_failures = int(pair_stats[STAT_FAILURES])
-        s.total_solver_failures += int(failures)
-        s.elastic_energy = float(pair_stats[STAT_ELASTIC_ENERGY] + wall_stats[STAT_ELASTIC_ENERGY])
+        self.stats.total_solver_failures += int(failures)
         self.step_index += done
         self.time = self.step_index * self.dt
-        self._check_overlaps(pair_stats, wall_stats)
+        self._check_overlaps(self._pair_stats, self._wall_stats)
         return done, rebuild
 
     def _compute_forces(self) -> None:
