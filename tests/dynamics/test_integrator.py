@@ -1,6 +1,7 @@
 """Rigid-body integrator: free rotors against Euler's equations, exact translation,
 time reversibility."""
 import numpy as np
+import pytest
 from scipy.integrate import solve_ivp
 
 from pardem.dynamics.integrator import (angular_velocities, angular_momenta, drift_rotate,
@@ -191,3 +192,38 @@ def test_spherical_top_fast_path_is_the_exact_rotation_about_L():
         rotate_free(general, momentum, np.full(3, inv_moment), dt)
         angle = np.linalg.norm(momentum) * inv_moment * dt
         assert min(np.abs(general - fast).max(), np.abs(general + fast).max()) < angle**3
+
+
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_symmetric_top_fast_path_is_the_exact_free_rotation(axis):
+    """Against the closed form (scipy rotations) and against NO_SQUISH in 2,000 substeps
+    (splitting error ~ 1e-12 here); the dispatch finds the axis."""
+    from scipy.spatial.transform import Rotation
+
+    from pardem.dynamics.integrator import _symmetry_axis, rotate_free, rotate_symmetric_top
+
+    rng = np.random.default_rng(11 + axis)
+    inv_inertia = np.full(3, 2.0)
+    inv_inertia[axis] = 3.5
+    assert _symmetry_axis(inv_inertia) == axis
+    assert _symmetry_axis(np.array([1.0, 2.0, 3.0])) == -1
+    dt = 0.01
+    for _ in range(10):
+        q = rng.standard_normal(4)
+        q /= np.linalg.norm(q)
+        momentum = rng.standard_normal(3)
+        fast = q.copy()
+        rotate_symmetric_top(fast, momentum, inv_inertia, axis, dt)
+        start = Rotation.from_quat([q[1], q[2], q[3], q[0]])
+        l_axis = start.inv().apply(momentum)[axis]
+        spin = np.zeros(3)
+        spin[axis] = l_axis * (inv_inertia[axis] - inv_inertia[(axis + 1) % 3]) * dt
+        exact = (Rotation.from_rotvec(momentum * inv_inertia[(axis + 1) % 3] * dt) * start
+                 * Rotation.from_rotvec(spin))
+        fast_rotation = Rotation.from_quat([fast[1], fast[2], fast[3], fast[0]])
+        np.testing.assert_allclose(fast_rotation.as_matrix(), exact.as_matrix(), atol=1e-14)
+        assert abs(np.linalg.norm(fast) - 1.0) < 1e-15
+        reference = q.copy()
+        for _ in range(2000):
+            rotate_free(reference, momentum, inv_inertia, dt / 2000)
+        assert min(np.abs(reference - fast).max(), np.abs(reference + fast).max()) < 1e-11

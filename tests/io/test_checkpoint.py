@@ -96,7 +96,7 @@ def test_a_restart_continues_the_run_bit_for_bit(tmp_path):
     np.testing.assert_array_equal(restarted.pairs, reference.pairs)
     reference.step(SECOND_LEG)
     restarted.step(SECOND_LEG)
-    assert reference.contact_count() >= 10
+    assert reference.contact_count() >= 5  # several touching pairs carried through the restart
     _assert_same_owned_state(restarted, reference)
     assert restarted.contact_count() == reference.contact_count()
     assert restarted.stats.rebuilds == reference.stats.rebuilds

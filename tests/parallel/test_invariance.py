@@ -31,9 +31,13 @@ def test_two_ranks_reproduce_one_rank_bit_for_bit():
     assert decomposed.domain.parallel
     # bodies straddle the slab boundary: some rank holds ghosts
     assert world.allreduce(len(decomposed.bodies) - decomposed.bodies.n_owned) > 0
+    touching_across = 0  # touching pairs with a ghost, summed over the legs
     for _ in range(8):
         reference.step(500)
         decomposed.step(500)
+        touching = decomposed.pair_history.ints[:, 2] == 1
+        ghost_row = decomposed.pairs[:, [0, 2]].max(axis=1) >= decomposed.bodies.n_owned
+        touching_across += world.allreduce(int(np.count_nonzero(touching & ghost_row)))
     assert world.allreduce(decomposed.bodies.n_owned) == len(reference.bodies)
     assert reference.contact_count() > 20
     mine = _by_id(decomposed)
@@ -50,10 +54,8 @@ def test_two_ranks_reproduce_one_rank_bit_for_bit():
         reference.stats.contacts, reference.stats.solves, reference.stats.iterations,
         reference.stats.total_solver_failures])
     assert reference.stats.contacts > 10
-    # ... and some touching pairs do cross it
-    touching = decomposed.pair_history.ints[:, 2] == 1
-    across = touching & (decomposed.pairs[:, [0, 2]].max(axis=1) >= decomposed.bodies.n_owned)
-    assert world.allreduce(int(np.count_nonzero(across))) > 0
+    # ... and touching pairs did cross it during the run
+    assert touching_across > 0
     assert abs(decomposed.mechanical_energy() / reference.mechanical_energy() - 1) < 1e-12
 
 

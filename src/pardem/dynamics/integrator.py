@@ -22,7 +22,9 @@ principal axes in the order 3 (dt/2), 2 (dt/2), 1 (dt), 2 (dt/2), 3 (dt/2). Each
 sub-flow is an exact rotation, so the world angular momentum is conserved to round-off
 and |q| = 1 to round-off; the energy error of the splitting is O(dt^2) and bounded
 (symplectic); the step is time-reversible. Torques enter in the kicks only, as changes
-of the world angular momentum.
+of the world angular momentum. Spherical and symmetric tops (three or two equal
+moments: spheres, cube-like and a = b superquadrics) take their exact free flow instead
+(rotate_spherical_top, rotate_symmetric_top): fewer turns, no splitting error.
 """
 import numpy as np
 
@@ -104,6 +106,36 @@ def rotate_spherical_top(q, angular_momentum, inv_moment, dt):
 
 
 @kernel(inline="always")
+def _symmetry_axis(inv_inertia):
+    """The principal axis k of a symmetric top (the other two moments equal, to
+    SPHERICAL_TOP_TOLERANCE), -1 when there is none (call after _is_spherical_top)."""
+    a, b, c = inv_inertia[0], inv_inertia[1], inv_inertia[2]
+    if abs(b - c) <= SPHERICAL_TOP_TOLERANCE * max(b, c):
+        return 0
+    if abs(a - c) <= SPHERICAL_TOP_TOLERANCE * max(a, c):
+        return 1
+    if abs(a - b) <= SPHERICAL_TOP_TOLERANCE * max(a, b):
+        return 2
+    return -1
+
+
+@kernel(inline="always")
+def rotate_symmetric_top(q, angular_momentum, inv_inertia, axis, dt):
+    """Exact free rotation of a symmetric top (moment I_a about principal axis `axis`,
+    I_p about the other two: a = b superquadrics, spheroids). Its body-frame angular
+    velocity is L_body / I_p + Omega e_axis with Omega = L_axis (1 / I_a - 1 / I_p), and
+    L_axis is conserved, so the flow is R(t) = exp(t [L / I_p]x) R(0) exp(t Omega [e_axis]x):
+    the spherical top's turn about the fixed world L at |L| / I_p, and a spin about the
+    body axis at Omega. Two turns instead of NO_SQUISH's five, with no splitting error."""
+    inv_perp = inv_inertia[(axis + 1) % 3]
+    l0, l1, l2 = quat_rotate_inverse_xyz(q, angular_momentum[0], angular_momentum[1],
+                                         angular_momentum[2])
+    l_axis = l0 if axis == 0 else (l1 if axis == 1 else l2)
+    quat_turn_about_own_axis(q, axis, l_axis * (inv_inertia[axis] - inv_perp) * dt)
+    rotate_spherical_top(q, angular_momentum, inv_perp, dt)  # also renormalises
+
+
+@kernel(inline="always")
 def _kick_row(velocity, angular_momentum, force, torque, inv_mass, gravity, dt_kick, b):
     if inv_mass[b] != 0.0:  # frozen bodies: neither forces nor gravity move them
         for k in range(3):
@@ -119,6 +151,11 @@ def _drift_row(position, velocity, quaternion, angular_momentum, inv_inertia, in
             position[b, k] += velocity[b, k] * dt
         if _is_spherical_top(inv_inertia[b]):
             rotate_spherical_top(quaternion[b], angular_momentum[b], inv_inertia[b, 0], dt)
+            return
+        axis = _symmetry_axis(inv_inertia[b])
+        if axis >= 0:
+            rotate_symmetric_top(quaternion[b], angular_momentum[b], inv_inertia[b], axis,
+                                 dt)
         else:
             rotate_free(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
 
