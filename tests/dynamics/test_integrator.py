@@ -200,7 +200,7 @@ def test_symmetric_top_fast_path_is_the_exact_free_rotation(axis):
     (splitting error ~ 1e-12 here); the dispatch finds the axis."""
     from scipy.spatial.transform import Rotation
 
-    from pardem.dynamics.integrator import _symmetry_axis, rotate_free, rotate_symmetric_top
+    from pardem.dynamics.integrator import _symmetry_axis, rotate_free, rotate_top
 
     rng = np.random.default_rng(11 + axis)
     inv_inertia = np.full(3, 2.0)
@@ -213,7 +213,7 @@ def test_symmetric_top_fast_path_is_the_exact_free_rotation(axis):
         q /= np.linalg.norm(q)
         momentum = rng.standard_normal(3)
         fast = q.copy()
-        rotate_symmetric_top(fast, momentum, inv_inertia, axis, dt)
+        rotate_top(fast, momentum, inv_inertia, dt)
         start = Rotation.from_quat([q[1], q[2], q[3], q[0]])
         l_axis = start.inv().apply(momentum)[axis]
         spin = np.zeros(3)

@@ -24,7 +24,8 @@ and |q| = 1 to round-off; the energy error of the splitting is O(dt^2) and bound
 (symplectic); the step is time-reversible. Torques enter in the kicks only, as changes
 of the world angular momentum. Spherical and symmetric tops (three or two equal
 moments: spheres, cube-like and a = b superquadrics) take their exact free flow instead
-(rotate_spherical_top, rotate_symmetric_top): fewer turns, no splitting error.
+(rotate_top: rotate_spherical_top, spin_symmetric_top): fewer turns, no splitting
+error.
 """
 import numpy as np
 
@@ -56,7 +57,7 @@ def _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, axis, dt):
     return l0, l1, l2
 
 
-@kernel(inline="always")
+@kernel  # a call: inlined, its five turns made first_half slow to compile
 def rotate_free(q, angular_momentum, inv_inertia, dt):
     """Advance the principal quaternion q (in place) by one NO_SQUISH free-rotor step of
     length dt at fixed world angular momentum (splitting of Miller et al. 2002)."""
@@ -119,20 +120,36 @@ def _symmetry_axis(inv_inertia):
     return -1
 
 
-@kernel(inline="always")
-def rotate_symmetric_top(q, angular_momentum, inv_inertia, axis, dt):
-    """Exact free rotation of a symmetric top (moment I_a about principal axis `axis`,
-    I_p about the other two: a = b superquadrics, spheroids). Its body-frame angular
-    velocity is L_body / I_p + Omega e_axis with Omega = L_axis (1 / I_a - 1 / I_p), and
-    L_axis is conserved, so the flow is R(t) = exp(t [L / I_p]x) R(0) exp(t Omega [e_axis]x):
-    the spherical top's turn about the fixed world L at |L| / I_p, and a spin about the
-    body axis at Omega. Two turns instead of NO_SQUISH's five, with no splitting error."""
+@kernel
+def spin_symmetric_top(q, angular_momentum, inv_inertia, axis, dt):
+    """The body-axis part of a symmetric top's exact free rotation (moment I_a about
+    principal axis `axis`, I_p about the other two: a = b superquadrics, spheroids).
+    Its body-frame angular velocity is L_body / I_p + Omega e_axis with
+    Omega = L_axis (1 / I_a - 1 / I_p), and L_axis is conserved, so the flow is
+    R(t) = exp(t [L / I_p]x) R(0) exp(t Omega [e_axis]x): this spin about the body axis
+    (q updated in place), then rotate_spherical_top with I_p. Two turns instead of
+    NO_SQUISH's five, with no splitting error. Returns 1 / I_p."""
     inv_perp = inv_inertia[(axis + 1) % 3]
     l0, l1, l2 = quat_rotate_inverse_xyz(q, angular_momentum[0], angular_momentum[1],
                                          angular_momentum[2])
     l_axis = l0 if axis == 0 else (l1 if axis == 1 else l2)
     quat_turn_about_own_axis(q, axis, l_axis * (inv_inertia[axis] - inv_perp) * dt)
-    rotate_spherical_top(q, angular_momentum, inv_perp, dt)  # also renormalises
+    return inv_perp
+
+
+@kernel(inline="always")
+def rotate_top(q, angular_momentum, inv_inertia, dt):
+    """One body's free rotation by dt: exact for spherical and symmetric tops, NO_SQUISH
+    otherwise."""
+    if _is_spherical_top(inv_inertia):
+        inv_moment = inv_inertia[0]
+    else:
+        axis = _symmetry_axis(inv_inertia)
+        if axis < 0:
+            rotate_free(q, angular_momentum, inv_inertia, dt)
+            return
+        inv_moment = spin_symmetric_top(q, angular_momentum, inv_inertia, axis, dt)
+    rotate_spherical_top(q, angular_momentum, inv_moment, dt)
 
 
 @kernel(inline="always")
@@ -149,15 +166,7 @@ def _drift_row(position, velocity, quaternion, angular_momentum, inv_inertia, in
     if inv_mass[b] != 0.0:  # frozen bodies stay put
         for k in range(3):
             position[b, k] += velocity[b, k] * dt
-        if _is_spherical_top(inv_inertia[b]):
-            rotate_spherical_top(quaternion[b], angular_momentum[b], inv_inertia[b, 0], dt)
-            return
-        axis = _symmetry_axis(inv_inertia[b])
-        if axis >= 0:
-            rotate_symmetric_top(quaternion[b], angular_momentum[b], inv_inertia[b], axis,
-                                 dt)
-        else:
-            rotate_free(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
+        rotate_top(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
 
 
 @kernel
