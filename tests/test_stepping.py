@@ -86,3 +86,45 @@ def test_fused_steps_on_ranks_follow_the_per_phase_steps_bit_for_bit(blockiness)
     assert world.allreduce(fused.stats.contacts) == world.allreduce(phases.stats.contacts) > 0
     assert fused.domain.bytes_exchanged == phases.domain.bytes_exchanged > 0
     np.testing.assert_array_equal(_state(fused), _state(phases))
+
+
+SPHERES = """
+[simulation]
+dt = 2e-5
+steps = 10
+gravity = [0.0, 0.0, -9.81]
+[shapes.ball]
+kind = "superquadric"
+semi_axes = [0.002, 0.002, 0.002]
+blockiness = [2.0, 2.0]
+[[insert]]
+shape = "ball"
+count = 20
+region = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.02]]
+seed = 3
+[container]
+box = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.03]]
+"""
+
+
+def test_a_scene_of_spheres_compiles_no_newton_solver(tmp_path):
+    """With an empty Numba cache, building and stepping a scene of spheres caches its own
+    kernels and nothing of the Newton solver, the surface-point iteration or the general
+    pair sweep: it never compiles them (stepping.select_advance; benchmarks/README.md,
+    "Start-up")."""
+    import os
+    import subprocess
+    import sys
+
+    scene = tmp_path / "spheres.toml"
+    scene.write_text(SPHERES)
+    cache = tmp_path / "numba"
+    subprocess.run([sys.executable, "-m", "pardem", "-q", "check", "--compile", str(scene)],
+                   env=dict(os.environ, NUMBA_CACHE_DIR=str(cache)), check=True,
+                   capture_output=True, timeout=600)
+    cached = {path.name for path in cache.rglob("*.nbi")}
+    assert any("advance_spheres" in name for name in cached)
+    assert any("place_sphere_candidates" in name for name in cached)
+    for never in ("newton", "solve_element_pair", "surface_distance", "contact_from_midway",
+                  "advance_general", "sweep._pair_sweep-"):
+        assert not [name for name in cached if never in name], never
