@@ -88,23 +88,8 @@ def test_fused_steps_on_ranks_follow_the_per_phase_steps_bit_for_bit(blockiness)
     np.testing.assert_array_equal(_state(fused), _state(phases))
 
 
-SPHERES = """
-[simulation]
-dt = 2e-5
-steps = 10
-gravity = [0.0, 0.0, -9.81]
-[shapes.ball]
-kind = "superquadric"
-semi_axes = [0.002, 0.002, 0.002]
-blockiness = [2.0, 2.0]
-[[insert]]
-shape = "ball"
-count = 20
-region = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.02]]
-seed = 3
-[container]
-box = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.03]]
-"""
+# 40 spheres: the bed's grains made round
+SPHERES = BED.format(n=2.0).replace("semi_axes = [1.0, 1.0, 1.5]", "semi_axes = [1.0, 1.0, 1.0]")
 
 
 def test_a_scene_of_spheres_compiles_no_newton_solver(tmp_path):
