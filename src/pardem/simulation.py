@@ -18,9 +18,11 @@ import numpy as np
 from pardem.analysis.packing import bed_height, global_packing_fraction
 from pardem.analysis.rest import RestMonitor
 from pardem.bodies import Bodies, make_bodies
-from pardem.contact.broad import element_pair_keys, expand_element_pairs, find_body_pairs
+from pardem.contact.broad import (ELEMENT_BITS, element_pair_keys, expand_element_pairs,
+                                  find_body_pairs)
 from pardem.contact.history import ContactHistory, TOUCHING
 from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS
+from pardem.contact.walls import wall_candidates
 from pardem.dynamics.integrator import predict_velocities
 from pardem.dynamics.rotation import quat_multiply
 from pardem.dynamics.timestep import choose_time_step
@@ -365,27 +367,16 @@ class Simulation:
         return self.bodies.position_at_build[:self.bodies.n_owned]
 
     def _wall_candidates(self, bound: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(row, element, wall) of every element of a body whose bounding sphere is within
-        the skin of a wall, with history keys [id << 20 | element, wall], sorted. Owned
-        bodies only: walls act on each body on its owner's rank."""
+        """(row, element, wall) of every element of an owned body whose bounding sphere
+        is within the skin of a wall, with history keys, sorted (walls.wall_candidates)."""
         b = self.bodies
         if not len(self.walls) or not b.n_owned:
             return np.empty((0, 3), dtype=np.int64), np.empty((0, 2), dtype=np.int64)
-        owned = slice(0, b.n_owned)
-        bound = bound[owned]
-        height = np.einsum("bwk,wk->bw", b.position[owned, None, :] - self.wall_point[None],
-                           self.wall_normal)
-        rows, walls = np.nonzero(height < bound[:, None] + self.skin)
-        start = self.elements.shape_elem_start
-        counts = start[b.shape[rows] + 1] - start[b.shape[rows]]
-        row_rep = np.repeat(rows, counts)
-        wall_rep = np.repeat(walls, counts)
-        local = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        elem = start[b.shape[row_rep]] + local
-        keys = np.column_stack([(b.id[row_rep] << 20) | local, wall_rep]).astype(np.int64)
-        order = np.lexsort((keys[:, 1], keys[:, 0]))
-        candidates = np.column_stack([row_rep, elem, wall_rep]).astype(np.int64)[order]
-        return np.ascontiguousarray(candidates), np.ascontiguousarray(keys[order])
+        n = b.n_owned
+        return wall_candidates(b.position[:n], np.ascontiguousarray(bound[:n]), b.id[:n],
+                               b.shape[:n], self.elements.shape_elem_start,
+                               self.wall_point, self.wall_normal, float(self.skin),
+                               ELEMENT_BITS)
 
     # ------------------------------------------------------------------ forces
 

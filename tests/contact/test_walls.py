@@ -101,3 +101,33 @@ def test_sphere_wall_closed_form_matches_the_support_point_contact():
         assert got == pytest.approx(0.3 - (centre - wall_point) @ wall_normal, abs=1e-14)
         np.testing.assert_allclose(n2, normal, atol=1e-14)
         np.testing.assert_allclose(p2, point, atol=1e-12)
+
+
+def test_wall_candidates_are_every_element_of_every_body_near_a_wall_in_key_order():
+    """Against a brute-force listing: bodies of three shapes (1, 3 and 2 elements) in a
+    box, rows not in id order."""
+    from pardem.contact.broad import ELEMENT_BITS
+    from pardem.contact.walls import wall_candidates
+
+    rng = np.random.default_rng(12)
+    n = 300
+    position = rng.uniform(0.0, 1.0, (n, 3))
+    bound = rng.uniform(0.01, 0.08, n)
+    ids = rng.permutation(5 * n)[:n].astype(np.int64)
+    shape = rng.integers(0, 3, n).astype(np.int64)
+    shape_elem_start = np.array([0, 1, 4, 6], dtype=np.int64)
+    wall_point, wall_normal = box_walls(np.zeros(3), np.ones(3))
+    skin = 0.02
+    candidates, keys = wall_candidates(position, bound, ids, shape, shape_elem_start,
+                                       wall_point, wall_normal, skin, ELEMENT_BITS)
+    expected = []
+    for b in range(n):
+        for w in range(len(wall_point)):
+            if (position[b] - wall_point[w]) @ wall_normal[w] < bound[b] + skin:
+                first = shape_elem_start[shape[b]]
+                for local in range(shape_elem_start[shape[b] + 1] - first):
+                    expected.append(((ids[b] << ELEMENT_BITS) | local, w, b, first + local))
+    expected.sort()
+    assert len(expected) > 100
+    np.testing.assert_array_equal(keys, [(k0, w) for k0, w, _, _ in expected])
+    np.testing.assert_array_equal(candidates, [(b, e, w) for _, w, b, e in expected])

@@ -103,3 +103,40 @@ def box_walls(lo, hi, open_top: bool = False) -> tuple[np.ndarray, np.ndarray]:
             points.append(corner.copy())
             normals.append(normal)
     return np.ascontiguousarray(points), np.ascontiguousarray(normals)
+
+
+@njit(cache=True)
+def wall_candidates(position, bound_radius, global_id, body_shape, shape_elem_start,
+                    wall_point, wall_normal, skin, element_bits):
+    """(row, element, wall) of every element of a body whose bounding sphere is within
+    `skin` of a wall, and its history key [id << element_bits | local element, wall],
+    in key order (rows are taken in id order, then elements, then walls, so no sort
+    follows). Rows are the owned bodies: walls act on each body on its owner's rank."""
+    n = position.shape[0]
+    walls = wall_point.shape[0]
+    near = np.zeros((n, walls), dtype=np.bool_)
+    count = 0
+    for b in range(n):
+        elements = shape_elem_start[body_shape[b] + 1] - shape_elem_start[body_shape[b]]
+        for w in range(walls):
+            height = 0.0
+            for d in range(3):
+                height += (position[b, d] - wall_point[w, d]) * wall_normal[w, d]
+            if height < bound_radius[b] + skin:
+                near[b, w] = True
+                count += elements
+    candidates = np.empty((count, 3), dtype=np.int64)
+    keys = np.empty((count, 2), dtype=np.int64)
+    k = 0
+    for b in np.argsort(global_id):
+        first = shape_elem_start[body_shape[b]]
+        for local in range(shape_elem_start[body_shape[b] + 1] - first):
+            for w in range(walls):
+                if near[b, w]:
+                    candidates[k, 0] = b
+                    candidates[k, 1] = first + local
+                    candidates[k, 2] = w
+                    keys[k, 0] = (global_id[b] << element_bits) | local
+                    keys[k, 1] = w
+                    k += 1
+    return candidates, keys
