@@ -64,3 +64,25 @@ def test_blow_up_on_one_rank_stops_every_rank():
     sim = Simulation(parse_scene(text), comm=MPI.COMM_WORLD)
     with pytest.raises(RunError, match="overlap of particles 0 and 1"):
         sim.step(40)
+
+
+@pytest.mark.mpi(min_size=2)
+@pytest.mark.parametrize("phases", [False, True])
+def test_blow_up_in_the_last_step_of_a_call_stops_every_rank(phases):
+    """The ranks agree on a step's overlap in the next step's ghost refresh; a blow-up in
+    the last step of a step() call is agreed on at the end of the call."""
+    from mpi4py import MPI
+
+    text = HEAD_ON.format(dt=2e-4, g=0.0, v=5.0).replace(
+        "steps = 1", 'steps = 1\ndecomposition_axis = "x"')
+    text += "\n[container]\nbox = [[-0.05, -0.01, -0.01], [0.06, 0.01, 0.01]]\n"
+    serial = Simulation(parse_scene(text), comm=MPI.COMM_SELF)
+    with pytest.raises(RunError) as stopped:
+        serial.step(40)
+    last = serial.step_index  # the step whose overlap went beyond the limit
+    assert f"blow-up at step {last} " in str(stopped.value)
+    sim = Simulation(parse_scene(text), comm=MPI.COMM_WORLD)
+    sim.phase_timings = phases
+    sim.step(last - 1)
+    with pytest.raises(RunError, match=f"blow-up at step {last} .*overlap of particles 0 and 1"):
+        sim.step(1)

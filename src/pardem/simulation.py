@@ -441,8 +441,7 @@ class Simulation:
     def step(self, count: int = 1) -> None:
         """Advance `count` steps of dt (collective over the ranks)."""
         if self.phase_timings:
-            for _ in range(count):
-                self._step_in_phases()
+            self._step_in_phases_each(count)
         elif self.domain.parallel:
             self._step_ranks(count)
         else:
@@ -487,6 +486,14 @@ class Simulation:
             begun = not at_end
             if self.step_index % CHECK_EVERY == 0:
                 self.check_health()
+        self._agree_on_overlap()
+
+    def _step_in_phases_each(self, count: int) -> None:
+        """`count` per-phase steps; on K ranks the last one's overlap agreed on."""
+        for _ in range(count):
+            self._step_in_phases()
+        if self.domain.parallel:
+            self._agree_on_overlap()
 
     def _step_in_phases(self) -> None:
         """One step as separate kernel calls, each timed: the first half
@@ -581,6 +588,13 @@ class Simulation:
                 self._worst_overlap_what) if t}))
             self._raise_overlap(deepest, what)
         return bool(wish or others_rebuild)
+
+    def _agree_on_overlap(self) -> None:
+        """K ranks, at the end of step(): the last evaluation's deepest overlap, which
+        the next step's refresh would have carried, agreed on now (one Allreduce a
+        call), so a blow-up in a call's last step stops the run too."""
+        deepest = float(self.domain.max(np.array([self._worst_overlap]))[0])
+        self._agree(False, False, deepest)
 
     def _raise_overlap(self, worst: float, what: str) -> None:
         raise RunError(
