@@ -18,6 +18,7 @@ import time
 
 from pardem.scene import parse_scene
 from pardem.simulation import Simulation
+from phases import add_phases_option
 
 HERE = pathlib.Path(__file__).resolve().parent
 POUR = HERE.parent / "runs" / "bench" / "pour_superquadric.toml"
@@ -76,10 +77,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=30000)
     parser.add_argument("--window", type=int, default=5000)
     parser.add_argument("--only", nargs="*", choices=list(SHAPES), metavar="NAME")
-    parser.add_argument("--phases", action="store_true",
-                        help="split every step into its kernel calls to time each phase "
-                        "(slower); by default one rank runs the steps between two rebuilds "
-                        "in one call, booked as forces")
+    add_phases_option(parser)
     args = parser.parse_args()
     print(f"{args.steps} steps of the 1500-grain pour; figures over the last {args.window}")
     print("| grain | M particle-steps/s | M contacts/s | contacts (pairs + walls) | "

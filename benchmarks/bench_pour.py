@@ -17,6 +17,7 @@ import time
 
 from pardem.scene import load_scene
 from pardem.simulation import Simulation
+from phases import add_phases_option
 
 HERE = pathlib.Path(__file__).resolve().parent
 
@@ -26,8 +27,7 @@ def main() -> None:
     parser.add_argument("kind", nargs="?", default="superquadric", choices=["superquadric", "sphere"])
     parser.add_argument("--steps", type=int, default=None)
     parser.add_argument("--window", type=int, default=5000)
-    parser.add_argument("--phases", action="store_true",
-                        help="split every step into its kernel calls to time each phase (slower); by default one rank runs the steps between two rebuilds in one call, booked as forces")
+    add_phases_option(parser)
     args = parser.parse_args()
     scene = load_scene(HERE.parent / "runs" / "bench" / f"pour_{args.kind}.toml")
     started = time.perf_counter()

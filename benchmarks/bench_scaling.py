@@ -17,6 +17,7 @@ from mpi4py import MPI
 from pardem.scene import load_scene
 from pardem.simulation import Simulation
 from settled import settled_checkpoint
+from phases import add_phases_option
 
 
 def main() -> None:
@@ -24,8 +25,7 @@ def main() -> None:
     parser.add_argument("scene")
     parser.add_argument("--settle", type=int, default=30000)
     parser.add_argument("--steps", type=int, default=2000)
-    parser.add_argument("--phases", action="store_true",
-                        help="split every step into its kernel calls to time each phase (slower); by default one rank runs the steps between two rebuilds in one call, booked as forces")
+    add_phases_option(parser)
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
     scene = load_scene(args.scene)

@@ -18,6 +18,7 @@ import pardem
 from pardem.scene import load_scene
 from pardem.simulation import Simulation
 from settled import settled_checkpoint
+from phases import add_phases_option
 
 
 def main() -> None:
@@ -26,8 +27,7 @@ def main() -> None:
     parser.add_argument("--settle", type=int, default=30000)
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--phases", action="store_true",
-                        help="split every step into its kernel calls to time each phase (slower); by default one rank runs the steps between two rebuilds in one call, booked as forces")
+    add_phases_option(parser)
     args = parser.parse_args()
     scene = load_scene(args.scene)
     sim = Simulation.from_checkpoint(scene, settled_checkpoint(scene, args.scene, args.settle))

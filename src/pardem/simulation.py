@@ -18,8 +18,7 @@ import numpy as np
 from pardem.analysis.packing import bed_height, global_packing_fraction
 from pardem.analysis.rest import RestMonitor
 from pardem.bodies import Bodies, make_bodies
-from pardem.contact.broad import (ELEMENT_BITS, element_pair_keys, expand_element_pairs,
-                                  find_body_pairs)
+from pardem.contact.broad import element_pair_keys, expand_element_pairs, find_body_pairs
 from pardem.contact.history import ContactHistory, TOUCHING
 from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS
 from pardem.contact.walls import wall_candidates
@@ -373,10 +372,9 @@ class Simulation:
         if not len(self.walls) or not b.n_owned:
             return np.empty((0, 3), dtype=np.int64), np.empty((0, 2), dtype=np.int64)
         n = b.n_owned
-        return wall_candidates(b.position[:n], np.ascontiguousarray(bound[:n]), b.id[:n],
+        return wall_candidates(b.position[:n], bound[:n], b.id[:n],
                                b.shape[:n], self.elements.shape_elem_start,
-                               self.wall_point, self.wall_normal, float(self.skin),
-                               ELEMENT_BITS)
+                               self.wall_point, self.wall_normal, float(self.skin))
 
     # ------------------------------------------------------------------ forces
 
@@ -419,7 +417,7 @@ class Simulation:
         self.stats.total_solver_failures += int(failures)
         self.step_index += done
         self.time = self.step_index * self.dt
-        self._check_overlaps(self._pair_stats, self._wall_stats)
+        self._check_overlaps()
         return done, rebuild
 
     def _compute_forces(self) -> None:
@@ -561,9 +559,10 @@ class Simulation:
                 f"energy) in a system without energy input; among the fastest particle id(s) "
                 f"{fastest}; reduce dt (now {self.dt:.3g} s)")
 
-    def _check_overlaps(self, pair_stats: np.ndarray, wall_stats: np.ndarray) -> None:
-        """Record this evaluation's deepest overlap; on one rank stop at once, on several
-        the ranks agree on it in the next ghost refresh (`_agree`)."""
+    def _check_overlaps(self) -> None:
+        """Record the last evaluation's deepest overlap; on one rank stop at once, on
+        several the ranks agree on it in the next ghost refresh (`_agree`)."""
+        pair_stats, wall_stats = self._pair_stats, self._wall_stats
         self._worst_overlap = max(pair_stats[STAT_MAX_OVERLAP_RATIO],
                                   wall_stats[STAT_MAX_OVERLAP_RATIO])
         self._worst_overlap_what = ""

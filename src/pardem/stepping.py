@@ -152,6 +152,14 @@ def _pack(ghosts, rebuild, pair_list, walls):
 
 
 @kernel(inline="always")
+def _unpack(ghosts, bodies):
+    """The ghosts' new state from the refresh message that arrived (K ranks)."""
+    (parallel, targets, send_rows, send_row_start, send_at, recv_row_start, recv_at, rank,
+     send_buffer, recv_buffer) = ghosts
+    unpack_refresh(recv_buffer, recv_row_start, recv_at, rank, bodies[0], targets)
+
+
+@kernel(inline="always")
 def _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
              ghosts, spheres):
     done = 0
@@ -159,7 +167,7 @@ def _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scr
     forces_due = start != START_NEW
     parallel = ghosts[0]
     if start == START_UNPACK:
-        unpack_refresh(ghosts[9], ghosts[5], ghosts[6], ghosts[7], bodies[0], ghosts[1])
+        _unpack(ghosts, bodies)
     while True:
         if not forces_due:
             if done == max_steps:

@@ -119,7 +119,7 @@ def test_wall_candidates_are_every_element_of_every_body_near_a_wall_in_key_orde
     wall_point, wall_normal = box_walls(np.zeros(3), np.ones(3))
     skin = 0.02
     candidates, keys = wall_candidates(position, bound, ids, shape, shape_elem_start,
-                                       wall_point, wall_normal, skin, ELEMENT_BITS)
+                                       wall_point, wall_normal, skin)
     expected = []
     for b in range(n):
         for w in range(len(wall_point)):

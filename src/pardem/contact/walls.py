@@ -12,8 +12,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pardem.jit import kernel
+from pardem.contact.broad import ELEMENT_BITS
 from pardem.contact.narrow import element_pose
+from pardem.jit import kernel
 from pardem.shapes.kernels import support_point
 
 
@@ -107,9 +108,9 @@ def box_walls(lo, hi, open_top: bool = False) -> tuple[np.ndarray, np.ndarray]:
 
 @njit(cache=True)
 def wall_candidates(position, bound_radius, global_id, body_shape, shape_elem_start,
-                    wall_point, wall_normal, skin, element_bits):
+                    wall_point, wall_normal, skin):
     """(row, element, wall) of every element of a body whose bounding sphere is within
-    `skin` of a wall, and its history key [id << element_bits | local element, wall],
+    `skin` of a wall, and its history key [id << ELEMENT_BITS | local element, wall],
     in key order (rows are taken in id order, then elements, then walls, so no sort
     follows). Rows are the owned bodies: walls act on each body on its owner's rank."""
     n = position.shape[0]
@@ -136,7 +137,7 @@ def wall_candidates(position, bound_radius, global_id, body_shape, shape_elem_st
                     candidates[k, 0] = b
                     candidates[k, 1] = first + local
                     candidates[k, 2] = w
-                    keys[k, 0] = (global_id[b] << element_bits) | local
+                    keys[k, 0] = (global_id[b] << ELEMENT_BITS) | local
                     keys[k, 1] = w
                     k += 1
     return candidates, keys

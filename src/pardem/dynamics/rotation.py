@@ -108,6 +108,17 @@ SMALL_ANGLE = 2.0 ** -5
 
 
 @kernel(inline="always")
+def _cos_sinc_polynomials(a2):
+    """cos(x) and sin(x) / x from a2 = x^2, |x| <= SMALL_ANGLE: the Taylor polynomials
+    to degree 8 in x (cos_sin's error bounds)."""
+    cosine = 1.0 - 0.5 * a2 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (
+        1.0 - a2 * (1.0 / 56.0))))
+    sinc = 1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (
+        1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0))))
+    return cosine, sinc
+
+
+@kernel(inline="always")
 def cos_sin(angle):
     """(cos(angle), sin(angle)). For |angle| <= SMALL_ANGLE the Taylor polynomials to
     degree 8 and 9, whose truncation errors (< angle^10 / 10! and, relative,
@@ -116,12 +127,8 @@ def cos_sin(angle):
     of two library calls."""
     if abs(angle) > SMALL_ANGLE:
         return np.cos(angle), np.sin(angle)
-    a2 = angle * angle
-    cosine = 1.0 - 0.5 * a2 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (
-        1.0 - a2 * (1.0 / 56.0))))
-    sine = angle * (1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (
-        1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0)))))
-    return cosine, sine
+    cosine, sinc = _cos_sinc_polynomials(angle * angle)
+    return cosine, angle * sinc
 
 
 @kernel(inline="always")
@@ -133,12 +140,7 @@ def cos_sinc_of_square(angle2):
     if angle2 > SMALL_ANGLE * SMALL_ANGLE:
         angle = np.sqrt(angle2)
         return np.cos(angle), np.sin(angle) / angle
-    a2 = angle2
-    cosine = 1.0 - 0.5 * a2 * (1.0 - a2 * (1.0 / 12.0) * (1.0 - a2 * (1.0 / 30.0) * (
-        1.0 - a2 * (1.0 / 56.0))))
-    sinc = 1.0 - a2 * (1.0 / 6.0) * (1.0 - a2 * (1.0 / 20.0) * (
-        1.0 - a2 * (1.0 / 42.0) * (1.0 - a2 * (1.0 / 72.0))))
-    return cosine, sinc
+    return _cos_sinc_polynomials(angle2)
 
 
 @kernel

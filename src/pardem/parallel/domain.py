@@ -38,7 +38,6 @@ class Domain:
         except ValueError as exc:
             raise InputError(file, "simulation.decomposition_axis", str(exc)) from None
         self.plan = None
-        self.refresh_targets: tuple[np.ndarray, ...] = ()
         self.kernel_args: tuple = ()  # the step kernels' `ghosts` (bind_ghosts)
         self.bytes_exchanged = 0
 
@@ -123,10 +122,9 @@ class Domain:
         from pardem.parallel.exchange import refresh_views
 
         plan = self.plan
-        self.refresh_targets = refresh_views(plan, arrays)
-        self.kernel_args = (True, self.refresh_targets, plan.send_rows, plan.send_row_start,
-                            plan.send_at, plan.recv_row_start, plan.recv_at, self.rank,
-                            plan.send_buffer, plan.recv_buffer)
+        self.kernel_args = (True, refresh_views(plan, arrays), plan.send_rows,
+                            plan.send_row_start, plan.send_at, plan.recv_row_start,
+                            plan.recv_at, self.rank, plan.send_buffer, plan.recv_buffer)
 
     def refresh_ghosts(self, rebuild: bool = False, overlap: float = 0.0) -> tuple[bool, float]:
         """The ghosts' pose and predicted velocities from their owners (the arrays of
@@ -135,7 +133,7 @@ class Domain:
         from pardem.parallel.exchange import refresh_ghosts
 
         self.bytes_exchanged += self.plan.refresh_bytes_sent
-        return refresh_ghosts(self.plan, self.refresh_targets, rebuild, overlap)
+        return refresh_ghosts(self.plan, self.kernel_args[1], rebuild, overlap)
 
     def exchange_packed(self) -> tuple[bool, float]:
         """refresh_ghosts for messages a step kernel has packed (kernel_args), which the
