@@ -5,6 +5,7 @@ particles with superquadric equation in DEM".
 """
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 
@@ -25,8 +26,14 @@ def _numba_cache_dir() -> str:
     return str(base / digest.hexdigest()[:16])
 
 
-# Before anything imports Numba, which reads the setting once; a user's own choice wins.
+# A user's own choice wins. Numba reads the setting when it is first imported: a script
+# that imported it before pardem would otherwise cache pardem's kernels beside their
+# sources, where Numba's own check misses a change to a called function in another file.
 os.environ.setdefault("NUMBA_CACHE_DIR", _numba_cache_dir())
+if "numba" in sys.modules:
+    from numba.core import config as _numba_config
+
+    _numba_config.reload_config()
 
 from pardem.shapes import Element, MultiSuperquadric, PolySuperquadric, Superquadric  # noqa: E402
 
