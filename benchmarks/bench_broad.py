@@ -7,9 +7,9 @@
 2. A packed bed of random-orientation superquadrics (a = b, c = 1.5 a, n1 = n2 = 4) on a
    jittered FCC lattice at 55% nominal packing: of the bounding-sphere pairs whose true
    shapes do not touch (surface sampling with the shape function), the fraction the OBB
-   test rejects, with the boxes alone, with the centre line on the true shapes' support
-   functions added (what the contact sweep does) and with all 16 support axes; ns per
-   test with and without the cached axis.
+   screens reject (contact.obb: the 15 box axes with the boxes, with the rounded boxes;
+   the contact sweep's screen, rounded boxes then the origin line on the true shapes;
+   all 16 axes on the true shapes); ns per test with and without the cached axis.
 3. Multi-superquadric bed: element pairs and OBB sweep time when all element pairs of a
    near body pair are kept against pruned by element spheres.
 4. In production: the settled 1500-grain pour (runs/bench/pour_superquadric.toml, the
@@ -26,7 +26,8 @@ import numpy as np
 from numba import njit
 
 from pardem.contact.broad import expand_element_pairs, find_body_pairs
-from pardem.contact.obb import N_SUPPORT_AXES, NO_AXIS, obb_sweep
+from pardem.contact.obb import (NO_AXIS, SCREEN_BOXES, SCREEN_EXACT, SCREEN_ROUNDED, SCREEN_SWEEP,
+                                obb_sweep)
 from pardem.shapes import Element, MultiSuperquadric, ShapeTable, Superquadric
 from pardem.shapes.kernels import shape_function
 from pardem.shapes.quaternion import quat_to_matrix
@@ -128,9 +129,9 @@ def bench_obb():
     print(f"2. OBB on {n} superquadrics a=b=1, c=1.5, n=4, FCC 55% nominal, random orientation")
     print(f"   {len(pairs)} bounding-sphere pairs (skin {skin}), {np.count_nonzero(touching)} touch "
           f"(sampled), {np.count_nonzero(~touching)} do not")
-    for support_axes in (0, 1, 7, N_SUPPORT_AXES):
+    for screen in (SCREEN_BOXES, SCREEN_ROUNDED, SCREEN_SWEEP, SCREEN_EXACT):
         args = (pairs, position, quaternion, table.elem_params, table.elem_offset, table.elem_quat,
-                table.elem_box_lo, table.elem_box_hi, support_axes)
+                screen)
         cache = np.full(len(pairs), NO_AXIS, dtype=np.int64)
         separated = np.zeros(len(pairs), dtype=np.bool_)
         obb_sweep(*args, cache, separated)
@@ -145,9 +146,10 @@ def bench_obb():
         copy_only = best_time(lambda: cache.__setitem__(slice(None), filled), 20)
         t_without = best_time(lambda: sweep_from(fresh), 20) - copy_only
         t_with = best_time(lambda: sweep_from(filled), 20) - copy_only
-        label = {0: "boxes only", 1: "boxes + centre-line support",
-                 7: "boxes + centre line, faces", N_SUPPORT_AXES: "boxes + all 16 support axes"}[support_axes]
-        print(f"   {label:27s}: rejects {rejected:.1%} of non-touching pairs; separated but touching: "
+        label = {SCREEN_BOXES: "boxes (15 axes)", SCREEN_ROUNDED: "rounded boxes (15 axes)",
+                 SCREEN_SWEEP: "rounded + origin line (sweep)",
+                 SCREEN_EXACT: "true shapes, all 16 axes"}[screen]
+        print(f"   {label:30s}: rejects {rejected:.1%} of non-touching pairs; separated but touching: "
               f"{np.count_nonzero(separated & touching)} (must be 0); per test "
               f"{t_without / len(pairs) * 1e9:.0f} ns without cached axis, "
               f"{t_with / len(pairs) * 1e9:.0f} ns with")
@@ -178,7 +180,7 @@ def bench_multi_prune():
         t_expand = best_time(lambda: expand_element_pairs(*build, prune=prune))
         pairs = expand_element_pairs(*build, prune=prune)
         args = (pairs, position, quaternion, table.elem_params, table.elem_offset, table.elem_quat,
-                table.elem_box_lo, table.elem_box_hi, True)
+                SCREEN_SWEEP)
         cache = np.full(len(pairs), NO_AXIS, dtype=np.int64)
         separated = np.zeros(len(pairs), dtype=np.bool_)
         obb_sweep(*args, cache, separated)

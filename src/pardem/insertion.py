@@ -4,9 +4,9 @@ Random sequential addition: candidates (centre uniform in the region shrunk by t
 bounding radius, orientation uniform on SO(3)) are drawn from numpy's PCG64 stream of
 the insertion's seed, in batches, and accepted when they overlap no body placed before
 (explicit particles, earlier insertions, earlier candidates). Two bodies whose bounding
-spheres overlap are tested exactly: element by element, the OBB separating-axis test,
-then the midway-point solve (seed Eqs. 12-13), so elongated or blocky grains can be
-inserted far denser than their bounding spheres allow. A gap of INSERT_GAP times the
+spheres overlap are tested exactly: element by element, the rounded-box
+separating-axis test (contact.obb), then the midway-point solve (seed Eqs. 12-13), so
+elongated or blocky grains can be inserted far denser than their bounding spheres allow. A gap of INSERT_GAP times the
 smaller equal-volume radius is kept between accepted bodies.
 
 The stream depends on the seed only, so every rank computes the same bodies, ids and
@@ -20,7 +20,7 @@ from numba import njit
 from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
                                    STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
                                    all_spheres, pose_element, solve_element_pair)
-from pardem.contact.obb import NO_AXIS, box_separating_axis, pose_element_box
+from pardem.contact.obb import NO_AXIS, rounded_separating_axis
 from pardem.shapes.quaternion import quat_to_matrix
 
 INSERT_GAP = 1e-3          # kept between inserted bodies, x the smaller equal-volume radius
@@ -40,26 +40,22 @@ def random_unit_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
 
 @njit(cache=True)
 def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_quat,
-                      elem_equal_radius, elem_box_lo, elem_box_hi, gap, work, system,
-                      morph, mats, vecs):
+                      elem_equal_radius, gap, work, system, morph, mats, vecs):
     body_rot_i, body_rot_j, elem_rot, rot_i, rot_j = mats[0], mats[1], mats[2], mats[3], mats[4]
-    origin_i, origin_j, centre_i, centre_j = vecs[0], vecs[1], vecs[2], vecs[3]
-    half_i, half_j, gap_vec, midway, normal, point = vecs[4], vecs[5], vecs[6], vecs[7], \
-        vecs[8], vecs[9]
+    origin_i, origin_j, origin_gap = vecs[0], vecs[1], vecs[2]
+    midway, normal, point = vecs[3], vecs[4], vecs[5]
     quat_to_matrix(qi, body_rot_i)
     quat_to_matrix(qj, body_rot_j)
     quat_to_matrix(elem_quat[ei], elem_rot)
-    pose_element_box(body_rot_i, pi, elem_rot, elem_offset[ei], elem_box_lo[ei],
-                     elem_box_hi[ei], rot_i, origin_i, centre_i, half_i)
+    pose_element(body_rot_i, pi, elem_rot, elem_offset[ei], rot_i, origin_i)
     quat_to_matrix(elem_quat[ej], elem_rot)
-    pose_element_box(body_rot_j, pj, elem_rot, elem_offset[ej], elem_box_lo[ej],
-                     elem_box_hi[ej], rot_j, origin_j, centre_j, half_j)
-    # the gap is added to the boxes so "separated" means separated by more than the gap
+    pose_element(body_rot_j, pj, elem_rot, elem_offset[ej], rot_j, origin_j)
     for d in range(3):
-        gap_vec[d] = centre_j[d] - centre_i[d]
-        half_i[d] += gap
-        half_j[d] += gap
-    if box_separating_axis(rot_i, half_i, rot_j, half_j, gap_vec, NO_AXIS) != NO_AXIS:
+        origin_gap[d] = origin_j[d] - origin_i[d]
+    # provably more than the gap apart along an axis of the (rounded) boxes: no solve
+    axis, _ = rounded_separating_axis(elem_params[ei], rot_i, elem_params[ej], rot_j,
+                                      origin_gap, NO_AXIS, gap)
+    if axis != NO_AXIS:
         return False
     overlap, status, _, _ = solve_element_pair(
         elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
@@ -95,8 +91,8 @@ def _spheres_overlap(pi, qi, pj, qj, ei, ej, elem_offset, elem_quat, elem_params
 @njit(cache=True)
 def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                      placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
-                     elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo,
-                     elem_box_hi, grid_lo, cell_edge, grid_dims, cell_head, next_in_cell):
+                     elem_params, elem_offset, elem_quat, elem_equal_radius, grid_lo,
+                     cell_edge, grid_dims, cell_head, next_in_cell):
     """Accept candidates in order until `needed` are placed or the batch is used up.
 
     placed_* (capacity rows) hold the bodies so far (n_placed of them) and receive the
@@ -106,7 +102,7 @@ def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_positi
     return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                              placed_quat, placed_shape, n_placed, bound_radius,
                              shape_elem_start, elem_params, elem_offset, elem_quat,
-                             elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
+                             elem_equal_radius, grid_lo, cell_edge,
                              grid_dims, cell_head, next_in_cell, False)
 
 
@@ -114,30 +110,29 @@ def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_positi
 def place_sphere_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                             placed_quat, placed_shape, n_placed, bound_radius,
                             shape_elem_start, elem_params, elem_offset, elem_quat,
-                            elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
+                            elem_equal_radius, grid_lo, cell_edge,
                             grid_dims, cell_head, next_in_cell):
     """place_candidates when every element is a sphere: the overlap test in closed form,
     so no Newton solver is compiled (forces.sweep.select_pair_sweep does the same)."""
     return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                              placed_quat, placed_shape, n_placed, bound_radius,
                              shape_elem_start, elem_params, elem_offset, elem_quat,
-                             elem_equal_radius, elem_box_lo, elem_box_hi, grid_lo, cell_edge,
+                             elem_equal_radius, grid_lo, cell_edge,
                              grid_dims, cell_head, next_in_cell, True)
 
 
 @njit(inline="always")
 def _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                       placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
-                      elem_params, elem_offset, elem_quat, elem_equal_radius, elem_box_lo,
-                      elem_box_hi, grid_lo, cell_edge, grid_dims, cell_head, next_in_cell,
-                      spheres):
+                      elem_params, elem_offset, elem_quat, elem_equal_radius, grid_lo,
+                      cell_edge, grid_dims, cell_head, next_in_cell, spheres):
     """The placement loop; spheres (a constant) picks the overlap test, and Numba
     compiles only that one."""
     work = np.zeros((WORK_ROWS, 3))
     system = np.zeros((4, 5))
     morph = np.zeros((2, 8))
     mats = np.zeros((5, 3, 3))
-    vecs = np.zeros((10, 3))
+    vecs = np.zeros((6, 3))
     accepted = 0
     used = 0
     for c in range(cand_position.shape[0]):
@@ -180,8 +175,8 @@ def _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_posit
                                         overlapping = _elements_overlap(
                                             cand_position[c], cand_quat[c], placed_position[b],
                                             placed_quat[b], ea, eb, elem_params, elem_offset,
-                                            elem_quat, elem_equal_radius, elem_box_lo,
-                                            elem_box_hi, gap, work, system, morph, mats, vecs)
+                                            elem_quat, elem_equal_radius, gap, work, system,
+                                            morph, mats, vecs)
                                     if overlapping:
                                         clear = False
                                         break
@@ -268,7 +263,7 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
                 position, quat, shapes, wanted_end - n_placed, placed_position, placed_quat,
                 placed_shape, n_placed, bound, table.shape_elem_start, table.elem_params,
                 table.elem_offset, table.elem_quat, table.elem_equal_radius,
-                table.elem_box_lo, table.elem_box_hi, grid_lo, cell_edge, grid_dims,
+                grid_lo, cell_edge, grid_dims,
                 cell_head, next_in_cell)
             attempts += used
     return (placed_position[n_fixed:], placed_quat[n_fixed:], placed_shape[n_fixed:])

@@ -59,8 +59,6 @@ class PrincipalElementTable:
     elem_quat: np.ndarray  # (E, 4): element own frame -> body principal frame (insertion)
     elem_rot: np.ndarray  # (E, 3, 3): the same as a matrix (the contact sweeps)
     elem_equal_radius: np.ndarray
-    elem_box_lo: np.ndarray
-    elem_box_hi: np.ndarray
     shape_elem_start: np.ndarray
     shape_bound_radius: np.ndarray
     elem_reach: np.ndarray  # farthest surface point of the element from the body's centre
@@ -87,8 +85,6 @@ class PrincipalElementTable:
         # these arrays too.
         return cls(kernel_array(table.elem_params), offset, quat, rot,
                    kernel_array(table.elem_equal_radius),
-                   kernel_array(table.elem_box_lo),
-                   kernel_array(table.elem_box_hi),
                    kernel_array(table.shape_elem_start),
                    kernel_array(table.shape_bound_radius),
                    np.linalg.norm(table.elem_offset, axis=1) + table.elem_bound_radius,
@@ -392,7 +388,7 @@ class Simulation:
                   b.predicted_velocity, b.predicted_angular_velocity, b.position_at_build,
                   self._body_rot)
         elements = (e.elem_params, e.elem_offset, e.elem_rot, e.elem_equal_radius,
-                    e.elem_box_lo, e.elem_box_hi, e.elem_reach, e.elem_centred_sphere)
+                    e.elem_reach, e.elem_centred_sphere)
         pair_list = (self.pairs, self.pair_history.floats, self.pair_history.ints,
                      self.pair_e_star, self.pair_interaction, bool(self.separation_budget),
                      self._pair_stats)

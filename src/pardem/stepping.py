@@ -76,8 +76,8 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     (n_owned, position, velocity, quaternion, angular_momentum, force, torque, inv_mass,
      inv_inertia, body_mass, body_material, predicted_velocity, predicted_angular_velocity,
      position_at_build, body_rot) = bodies
-    (elem_params, elem_offset, elem_rot, elem_equal_radius, elem_box_lo, elem_box_hi,
-     elem_reach, elem_centred_sphere) = elements
+    (elem_params, elem_offset, elem_rot, elem_equal_radius, elem_reach,
+     elem_centred_sphere) = elements
     (pairs, pair_history_floats, pair_history_ints, pair_e_star, pair_interaction, use_gap,
      pair_stats) = pair_list
     (wall_candidates, wall_history_floats, wall_history_ints, wall_point, wall_normal,
@@ -104,8 +104,7 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     else:
         _pair_sweep(pairs, position, body_rot, predicted_velocity, predicted_angular_velocity,
                     body_mass, body_material, elem_params, elem_offset, elem_rot,
-                    elem_equal_radius, elem_box_lo, elem_box_hi, elem_reach,
-                    elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
+                    elem_equal_radius, elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
                     pair_history_floats, pair_history_ints, tolerance, max_iterations,
                     morph_steps, distance_min_blockiness, dt, clip_attraction, force,
                     torque, pair_stats, n_owned, with_tangential, with_rolling, work,

@@ -2,50 +2,10 @@
 import numpy as np
 import pytest
 
-from pardem.forces.sweep import separation_lower_bound
 from pardem.scene import parse_scene
 from pardem.shapes.kernels import shape_function
 from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.simulation import Simulation
-
-
-def _surface_samples(params, origin, rot, count, rng):
-    """World points on the element surface (radial bisection on F along random rays)."""
-    directions = rng.standard_normal((count, 3))
-    directions /= np.linalg.norm(directions, axis=1)[:, None]
-    points = np.empty((count, 3))
-    for k, d in enumerate(directions):
-        lo, hi = 0.0, 10.0 * max(params[:6])
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if shape_function(params, *(mid * d)) < 0.0:
-                lo = mid
-            else:
-                hi = mid
-        points[k] = origin + rot @ (lo * d)
-    return points
-
-
-@pytest.mark.parametrize("seed", range(6))
-def test_support_gap_never_exceeds_the_true_distance(seed):
-    rng = np.random.default_rng(seed)
-    n1, n2 = rng.uniform(2, 8, size=2)
-    p_i = np.array([1.0, 1.0, 0.7, 0.7, 1.5, 1.5, n1, n2])
-    p_j = np.array([0.8, 1.2, 1.0, 0.6, 0.9, 0.9, n2, n1])
-    rot_i = quaternion_to_matrix(rng.standard_normal(4))
-    rot_j = quaternion_to_matrix(rng.standard_normal(4))
-    origin_i = np.zeros(3)
-    direction = rng.standard_normal(3)
-    direction /= np.linalg.norm(direction)
-    origin_j = direction * rng.uniform(3.2, 5.0)
-    own = np.zeros(3)
-    bound = separation_lower_bound(p_i, origin_i, rot_i, p_j, origin_j, rot_j, *direction, own)
-    a = _surface_samples(p_i, origin_i, rot_i, 1500, rng)
-    b = _surface_samples(p_j, origin_j, rot_j, 1500, rng)
-    sampled = np.min(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2))
-    assert bound <= sampled
-    # and it is a useful bound: well above zero for these well-separated pairs
-    assert bound > 0.0 or sampled < 0.5
 
 
 SETTLING = """

@@ -393,3 +393,46 @@ def test_support_point_with_zero_components(n1, n2):
         assert abs(K.shape_function(p, *x)) < 1e-12
         assert np.all(x[np.array(d) == 0.0] == 0.0)
         assert np.all(np.sign(x[np.array(d) != 0.0]) == np.sign(np.array(d)[np.array(d) != 0.0]))
+
+
+@pytest.mark.parametrize("n1,n2", EXPONENT_PAIRS)
+@pytest.mark.parametrize("poly", [False, True])
+def test_support_bound_lies_between_the_support_function_and_the_box(n1, n2, poly):
+    p = params(AXES_POLY if poly else AXES_PLAIN, n1, n2)
+    rng = np.random.default_rng(int(10 * n1 + n2))
+    samples = surface_points(p, rng.uniform(-np.pi / 2, np.pi / 2, 3000), rng.uniform(-np.pi, np.pi, 3000))
+    worst = 0.0
+    for d in rng.normal(size=(300, 3)) * 10.0 ** rng.uniform(-3, 3, size=(300, 1)):
+        bound = K.support_bound(p, *d)
+        exact = support(p, d) @ d
+        box = sum(np.where(d >= 0, p[[0, 2, 4]], p[[1, 3, 5]]) * np.abs(d))
+        assert bound >= exact * (1 - 1e-13)
+        assert bound >= np.max(samples @ d) * (1 - 1e-13)  # independent of support_point
+        assert bound <= box * (1 + 1e-13)
+        worst = max(worst, bound / exact - 1.0)
+    if n1 == n2 == 2.0:
+        assert worst < 1e-13  # ellipsoids: exact
+    else:
+        assert worst < (0.033 if n1 == n2 == 4.0 else 0.097)  # the documented 3.2 % and 9.6 %
+    # faces, edges and corners of the box: the non-zero |a_i d_i| equal, the bound exact
+    for d in ([1.0, 0.0, 0.0], [0.0, -2.0, 0.0], [0.0, 0.0, 0.5]):
+        d = np.array(d)
+        assert K.support_bound(p, *d) == pytest.approx(support(p, d) @ d, rel=1e-14)
+    if n1 == n2 and n1 in (2.0, 4.0, 8.0):  # exponents the bound does not round up
+        a = np.where(np.ones(3) > 0, p[[0, 2, 4]], 0)
+        corner = 1.0 / a  # a_i d_i = 1 for every i
+        assert K.support_bound(p, *corner) == pytest.approx(support(p, corner) @ corner, rel=1e-13)
+
+
+def test_support_bound_for_n4_is_within_3_2_percent_everywhere():
+    """The worst case of sqrt(l1 l2) against the 4/3-norm, over a fine grid of directions
+    in the positive octant (the bound and the norm depend on |d| only)."""
+    p = params((1.0,) * 6, 4.0, 4.0)
+    u = np.linspace(0.0, np.pi / 2, 121)
+    worst = 0.0
+    for eta in u:
+        for omega in u:
+            d = np.array([np.cos(eta) * np.cos(omega), np.cos(eta) * np.sin(omega), np.sin(eta)])
+            exact = np.sum(d ** (4 / 3)) ** 0.75
+            worst = max(worst, K.support_bound(p, *d) / exact - 1.0)
+    assert 0.030 < worst < 0.032

@@ -1,25 +1,37 @@
-"""Oriented-bounding-box separating-axis test per element pair (Gottschalk 1996).
+"""Separating-axis screens of element pairs: boxes (Gottschalk 1996) rounded to the shapes.
 
-Each element's box is its tight box [elem_box_lo, elem_box_hi] in the element's own
-frame (off-centre for a poly-superquadric), posed in the world by the body pose and
-the element's offset and orientation in the body. Axis indices:
+Two convex elements are apart when, along some axis L, the gap between the projections
+of their element origins exceeds the sum of their support functions,
 
-    0-2   face normals of box i (element i's own x, y, z)
-    3-5   face normals of box j
+    |L . (o_j - o_i)| > h_i(L) + h_j(-L),
+
+and that excess over |L| is then a proven lower bound of their distance. Candidate axes,
+by index:
+
+    0-2   element i's own x, y, z (the face normals of its tight box)
+    3-5   element j's own x, y, z
     6-14  edge cross products  axis_i[a] x axis_j[b]  at 6 + 3 a + b
+    15    the line between the element origins (ORIGIN_LINE)
 
-Cross products of (nearly) parallel edges are skipped: they are degenerate and the
-face normals already cover that case. A pair is separated only when some axis shows a
-strict gap, so boxes that touch or intersect are never separated.
+Cross products of (nearly) parallel edges are skipped: they are degenerate and the face
+normals already cover that case. Three ways to take h (the `reach` argument):
 
-Boxes of blocky-but-rounded elements stick out at the corners (n = 4: the box corner
-is 30% further out than the surface), so in a packed bed many non-touching pairs have
-overlapping boxes. `obb_sweep(..., support_axes=k)` then tries the line between the
-element origins and then the same 15 axes (the first k of these 16) with the elements'
-exact support functions (kernels.support_point; exact for the convex shapes n1, n2 >= 2):
-separated when L . (o_j - o_i) > h_i(L) + h_j(-L). Those axes are cached as
-SUPPORT_AXIS + k (k = 15: the centre line). Still conservative: a touching pair is never
-separated. The contact sweep (forces.sweep) uses the boxes and the centre line.
+    BOX_REACH      the tight box [-r-, r+] (a|L_x| + b|L_y| + c|L_z|): the classic OBB
+                   test, exact for boxes
+    ROUNDED_REACH  kernels.support_bound, between the true h and the box, without pow
+                   for n = 2, 4, 8: a box with its corners rounded off towards the shape
+    EXACT_REACH    kernels.support_point, the true h of the convex element (n1, n2 >= 2)
+
+A box of a blocky-but-rounded element sticks out at the corners (n = 4: the corner is
+30 % further out than the surface), so in a packed bed many non-touching pairs have
+overlapping boxes; the rounded boxes catch most of them at the cost of the box test.
+Every screen is conservative: a touching pair is never separated (a relative slack of
+1e-12 keeps round-off from separating shapes that just touch).
+
+The contact sweep (forces.sweep) screens a pair that did not touch last step with the
+15 box axes at ROUNDED_REACH (its cached axis first) and then `origin_line_gap` on the
+true shapes; the larger gap is the pair's separation budget. `obb_sweep(...,
+SCREEN_SWEEP)` is that screen for tests and benchmarks.
 """
 from __future__ import annotations
 
@@ -28,26 +40,56 @@ from numba import njit
 
 from pardem.contact.narrow import pose_element
 from pardem.jit import kernel
-from pardem.shapes.kernels import support_point
+from pardem.shapes.kernels import support_bound, support_point
 from pardem.shapes.quaternion import quat_to_matrix
 
 NO_AXIS = -1
-N_AXES = 15
-SUPPORT_AXIS = N_AXES  # SUPPORT_AXIS + k: axis k (k = N_AXES: centre line) on true shapes
-N_SUPPORT_AXES = N_AXES + 1
+N_AXES = 15           # the box family 0-14
+ORIGIN_LINE = N_AXES  # axis 15
 # |axis_i x axis_j|^2 below this (unit axes; about 1e-6 rad) counts as parallel.
 PARALLEL_TOL = 1e-12
 
+BOX_REACH = 0
+ROUNDED_REACH = 1
+EXACT_REACH = 2
+
+# obb_sweep's screens: the 15 box axes with box or rounded reach; the sweep's screen
+# (rounded axes, then the origin line on the true shapes); all 16 axes on the true shapes.
+SCREEN_BOXES = 0
+SCREEN_ROUNDED = 1
+SCREEN_SWEEP = 2
+SCREEN_EXACT = 3
+
 
 @kernel(inline="always")
-def _gap_on_axis(axis_index, rot_i, half_i, rot_j, half_j, centre_gap):
-    """Gap (> 0: separated) of the two boxes along one axis, scaled by |axis|.
+def _reach(params, rot, lx, ly, lz, reach, point):
+    """h(L) of an element posed with axes rot, for the world direction L (module doc)."""
+    dx = rot[0, 0] * lx + rot[1, 0] * ly + rot[2, 0] * lz
+    dy = rot[0, 1] * lx + rot[1, 1] * ly + rot[2, 1] * lz
+    dz = rot[0, 2] * lx + rot[1, 2] * ly + rot[2, 2] * lz
+    if reach == ROUNDED_REACH:
+        return support_bound(params, dx, dy, dz)
+    if reach == BOX_REACH:
+        return ((params[0] if dx >= 0.0 else params[1]) * abs(dx)
+                + (params[2] if dy >= 0.0 else params[3]) * abs(dy)
+                + (params[4] if dz >= 0.0 else params[5]) * abs(dz))
+    support_point(params, dx, dy, dz, point)
+    return dx * point[0] + dy * point[1] + dz * point[2]
 
-    Returns -1.0 for a skipped degenerate cross product.
+
+@kernel(inline="always")
+def axis_gap(axis_index, params_i, rot_i, params_j, rot_j, origin_gap, reach, point):
+    """Lower bound of the distance of the two elements from one axis (> 0: separated);
+    -1.0 for a degenerate axis (parallel edges, coincident origins).
+
+    rot: element axes as columns (world); origin_gap: o_j - o_i.
     """
+    # Scalars only: with the axis returned by a helper as a tuple, or flipped as one,
+    # the box screen took 3.5x as long (measured; benchmarks/README.md).
     lx = 0.0
     ly = 0.0
     lz = 0.0
+    scale = 1.0
     if axis_index < 3:
         lx = rot_i[0, axis_index]
         ly = rot_i[1, axis_index]
@@ -56,191 +98,149 @@ def _gap_on_axis(axis_index, rot_i, half_i, rot_j, half_j, centre_gap):
         lx = rot_j[0, axis_index - 3]
         ly = rot_j[1, axis_index - 3]
         lz = rot_j[2, axis_index - 3]
-    else:
-        a = (axis_index - 6) // 3
-        b = (axis_index - 6) % 3
-        ax, ay, az = rot_i[0, a], rot_i[1, a], rot_i[2, a]
-        bx, by, bz = rot_j[0, b], rot_j[1, b], rot_j[2, b]
-        lx = ay * bz - az * by
-        ly = az * bx - ax * bz
-        lz = ax * by - ay * bx
-        if lx * lx + ly * ly + lz * lz < PARALLEL_TOL:
-            return -1.0
-    reach = 0.0
-    for k in range(3):
-        reach += half_i[k] * abs(rot_i[0, k] * lx + rot_i[1, k] * ly + rot_i[2, k] * lz)
-        reach += half_j[k] * abs(rot_j[0, k] * lx + rot_j[1, k] * ly + rot_j[2, k] * lz)
-    distance = abs(centre_gap[0] * lx + centre_gap[1] * ly + centre_gap[2] * lz)
-    # The relative slack keeps round-off from separating boxes that just touch.
-    return distance - reach * (1.0 + 1e-12)
-
-
-@njit(cache=True)
-def obb_separating_axis(rot_i, centre_i, half_i, rot_j, centre_j, half_j, cached_axis):
-    """Index of a separating axis of two posed boxes, or NO_AXIS if they intersect.
-
-    rot: box axes as columns (world), centre: world box centre, half: half extents.
-    The cached axis, if any, is tried first (it usually still separates next step).
-    """
-    centre_gap = np.empty(3)
-    for d in range(3):
-        centre_gap[d] = centre_j[d] - centre_i[d]
-    return box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached_axis)
-
-
-@kernel(inline="always")
-def box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached_axis):
-    if 0 <= cached_axis < N_AXES:
-        if _gap_on_axis(cached_axis, rot_i, half_i, rot_j, half_j, centre_gap) > 0.0:
-            return cached_axis
-    for axis in range(N_AXES):
-        if axis != cached_axis:
-            if _gap_on_axis(axis, rot_i, half_i, rot_j, half_j, centre_gap) > 0.0:
-                return axis
-    return NO_AXIS
-
-
-@kernel
-def _axis_vector(axis_index, rot_i, rot_j, origin_gap, out):
-    """Axis k of the box family (see the module doc), or the origin line for k = 15."""
-    if axis_index < 3:
-        for d in range(3):
-            out[d] = rot_i[d, axis_index]
-    elif axis_index < 6:
-        for d in range(3):
-            out[d] = rot_j[d, axis_index - 3]
     elif axis_index < N_AXES:
         a = (axis_index - 6) // 3
         b = (axis_index - 6) % 3
-        out[0] = rot_i[1, a] * rot_j[2, b] - rot_i[2, a] * rot_j[1, b]
-        out[1] = rot_i[2, a] * rot_j[0, b] - rot_i[0, a] * rot_j[2, b]
-        out[2] = rot_i[0, a] * rot_j[1, b] - rot_i[1, a] * rot_j[0, b]
+        lx = rot_i[1, a] * rot_j[2, b] - rot_i[2, a] * rot_j[1, b]
+        ly = rot_i[2, a] * rot_j[0, b] - rot_i[0, a] * rot_j[2, b]
+        lz = rot_i[0, a] * rot_j[1, b] - rot_i[1, a] * rot_j[0, b]
     else:
-        for d in range(3):
-            out[d] = origin_gap[d]
-
-
-@kernel
-def _support_gap(axis_index, params_i, rot_i, params_j, rot_j, origin_gap, axis, local, point):
-    """Gap of the true element shapes along one axis (> 0: separated), scaled by |axis|."""
-    _axis_vector(axis_index, rot_i, rot_j, origin_gap, axis)
-    norm2 = axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]
-    if norm2 < PARALLEL_TOL * (1.0 if axis_index < N_AXES else
-                               origin_gap[0] ** 2 + origin_gap[1] ** 2 + origin_gap[2] ** 2):
+        lx = origin_gap[0]
+        ly = origin_gap[1]
+        lz = origin_gap[2]
+        scale = lx * lx + ly * ly + lz * lz
+    norm2 = lx * lx + ly * ly + lz * lz
+    if norm2 < PARALLEL_TOL * scale or norm2 == 0.0:
         return -1.0
-    along = axis[0] * origin_gap[0] + axis[1] * origin_gap[1] + axis[2] * origin_gap[2]
+    along = lx * origin_gap[0] + ly * origin_gap[1] + lz * origin_gap[2]
     sign = 1.0 if along >= 0.0 else -1.0
-    # h_i(L) with L = sign * axis, in element i's frame; then h_j(-L).
-    reach = 0.0
-    for side in range(2):
-        rot = rot_i if side == 0 else rot_j
-        params = params_i if side == 0 else params_j
-        direction = sign if side == 0 else -sign
-        for c in range(3):
-            local[c] = direction * (rot[0, c] * axis[0] + rot[1, c] * axis[1] + rot[2, c] * axis[2])
-        support_point(params, local[0], local[1], local[2], point)
-        reach += local[0] * point[0] + local[1] * point[1] + local[2] * point[2]
-    return abs(along) - reach * (1.0 + 1e-12)
+    span = (_reach(params_i, rot_i, sign * lx, sign * ly, sign * lz, reach, point)
+            + _reach(params_j, rot_j, -sign * lx, -sign * ly, -sign * lz, reach, point))
+    excess = abs(along) - span * (1.0 + 1e-12)
+    if axis_index < 6 or excess <= 0.0:  # unit axes, or no conclusion: no division
+        return excess
+    return excess / np.sqrt(norm2)
+
+
+@kernel(inline="always")
+def separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis, n_axes, reach,
+                    min_gap, point):
+    """(axis, gap): the first of axes 0 .. n_axes-1 (the cached one tried first: it
+    usually still separates next step) along which the elements are more than min_gap
+    (>= 0) apart, and the distance bound it gives; (NO_AXIS, 0.0) if none is.
+    point: float64[3] scratch."""
+    if 0 <= cached_axis < n_axes:
+        gap = axis_gap(cached_axis, params_i, rot_i, params_j, rot_j, origin_gap, reach, point)
+        if gap > min_gap:
+            return cached_axis, gap
+    for axis in range(n_axes):
+        if axis != cached_axis:
+            gap = axis_gap(axis, params_i, rot_i, params_j, rot_j, origin_gap, reach, point)
+            if gap > min_gap:
+                return axis, gap
+    return NO_AXIS, 0.0
+
+
+# The screens as called functions (not inlined): each compiles once, not once per caller
+# and unrolled into it, which nearly doubled the default scene's cold start.
+@kernel
+def box_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis):
+    """separating_axis on the 15 box axes with the tight boxes (no scratch point: only
+    the exact reach writes one)."""
+    return separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis, N_AXES,
+                           BOX_REACH, 0.0, origin_gap)
 
 
 @kernel
-def _support_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis,
-                             n_axes, axis, local, point):
-    """SUPPORT_AXIS + k of a separating axis of the true shapes among the first n_axes
-    (centre line first), or NO_AXIS."""
-    cached = cached_axis - SUPPORT_AXIS
-    if 0 <= cached < N_SUPPORT_AXES:
-        if _support_gap(cached, params_i, rot_i, params_j, rot_j, origin_gap, axis, local, point) > 0.0:
-            return cached_axis
-    # The centre line first: for near-contact pairs it is the most likely separator.
-    for k in range(n_axes):
-        candidate = N_AXES if k == 0 else k - 1
-        if candidate != cached:
-            if _support_gap(candidate, params_i, rot_i, params_j, rot_j, origin_gap, axis, local,
-                            point) > 0.0:
-                return SUPPORT_AXIS + candidate
-    return NO_AXIS
+def rounded_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis,
+                            min_gap):
+    """separating_axis on the 15 box axes with the rounded boxes: the contact sweep's and
+    insertion's screen (no scratch point, as above)."""
+    return separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis, N_AXES,
+                           ROUNDED_REACH, min_gap, origin_gap)
+
+
+@kernel
+def exact_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis, point):
+    """separating_axis on all 16 axes with the true shapes."""
+    return separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis,
+                           N_AXES + 1, EXACT_REACH, 0.0, point)
 
 
 @kernel(inline="always")
-def pose_element_box(body_rot, position, elem_rot, offset, box_lo, box_hi, rot_out, origin_out,
-                     centre_out, half_out):
-    """World axes, origin, box centre and half extents of one element."""
-    pose_element(body_rot, position, elem_rot, offset, rot_out, origin_out)
-    box_in_world(rot_out, origin_out, box_lo, box_hi, centre_out, half_out)
+def direction_gap(params_i, origin_i, rot_i, params_j, origin_j, rot_j, ux, uy, uz, point):
+    """The true shapes' gap along the unit direction u, from i towards j: a proven lower
+    bound of their distance (<= 0: no conclusion). point: float64[3] scratch."""
+    along = (ux * (origin_j[0] - origin_i[0]) + uy * (origin_j[1] - origin_i[1])
+             + uz * (origin_j[2] - origin_i[2]))
+    return (along - _reach(params_i, rot_i, ux, uy, uz, EXACT_REACH, point)
+            - _reach(params_j, rot_j, -ux, -uy, -uz, EXACT_REACH, point))
 
 
 @kernel(inline="always")
-def box_in_world(rot, origin, box_lo, box_hi, centre_out, half_out):
-    """World centre and half extents of an element's own-frame box [box_lo, box_hi],
-    the element posed at origin with axes rot."""
-    for d in range(3):
-        half_out[d] = 0.5 * (box_hi[d] - box_lo[d])
-    for d in range(3):
-        centre_out[d] = origin[d]
-        for c in range(3):
-            centre_out[d] += rot[d, c] * 0.5 * (box_lo[c] + box_hi[c])
+def origin_line_gap(params_i, origin_i, rot_i, params_j, origin_j, rot_j, point):
+    """direction_gap along the line between the element origins (0.0 if they coincide)."""
+    gx = origin_j[0] - origin_i[0]
+    gy = origin_j[1] - origin_i[1]
+    gz = origin_j[2] - origin_i[2]
+    length = np.sqrt(gx * gx + gy * gy + gz * gz)
+    if length == 0.0:
+        return 0.0
+    return direction_gap(params_i, origin_i, rot_i, params_j, origin_j, rot_j, gx / length,
+                         gy / length, gz / length, point)
 
 
 @njit(cache=True)
-def obb_sweep(element_pairs, position, quaternion, elem_params, elem_offset, elem_quat,
-              elem_box_lo, elem_box_hi, support_axes, axis_cache, separated):
-    """Separating-axis test of every element pair; writes separated[p] and the cache.
+def obb_sweep(element_pairs, position, quaternion, elem_params, elem_offset, elem_quat, screen,
+              axis_cache, separated):
+    """One screen (SCREEN_*) of every element pair; writes separated[p] and the cache.
 
     element_pairs (P, 4) [row_i, elem_i, row_j, elem_j]; axis_cache (P,) int64 is read
-    as the first axis to try and overwritten with the separating axis or NO_AXIS.
-    support_axes: how many of the true-shape support axes to try when the boxes overlap
-    (0: boxes only; 1: the centre line; N_SUPPORT_AXES: all).
+    as the first axis to try and overwritten with the separating axis or NO_AXIS
+    (SCREEN_SWEEP: ORIGIN_LINE when only the origin line separates).
     Returns the number of pairs not separated (candidates for the narrow phase).
     """
-    n_rows = position.shape[0]
-    n_elem = elem_quat.shape[0]
-    body_rot = np.empty((n_rows, 3, 3))
-    for i in range(n_rows):
+    body_rot = np.empty((position.shape[0], 3, 3))
+    for i in range(position.shape[0]):
         quat_to_matrix(quaternion[i], body_rot[i])
-    elem_rot = np.empty((n_elem, 3, 3))
-    for e in range(n_elem):
+    elem_rot = np.empty((elem_quat.shape[0], 3, 3))
+    for e in range(elem_quat.shape[0]):
         quat_to_matrix(elem_quat[e], elem_rot[e])
-    rot_i = np.empty((3, 3))
-    rot_j = np.empty((3, 3))
-    origin_i = np.empty(3)
-    origin_j = np.empty(3)
-    centre_i = np.empty(3)
-    centre_j = np.empty(3)
-    half_i = np.empty(3)
-    half_j = np.empty(3)
-    centre_gap = np.empty(3)
-    origin_gap = np.empty(3)
-    axis = np.empty(3)
-    local = np.empty(3)
-    point = np.empty(3)
+    scratch = np.empty((10, 3))
+    return _screen_pairs(element_pairs, position, body_rot, elem_params, elem_offset, elem_rot,
+                         screen, axis_cache, separated, scratch)
+
+
+@kernel
+def _screen_pairs(element_pairs, position, body_rot, elem_params, elem_offset, elem_rot, screen,
+                  axis_cache, separated, scratch):
+    rot_i = scratch[0:3]
+    rot_j = scratch[3:6]
+    origin_i = scratch[6]
+    origin_j = scratch[7]
+    origin_gap = scratch[8]
+    point = scratch[9]
     candidates = 0
     for p in range(element_pairs.shape[0]):
-        i = element_pairs[p, 0]
-        a = element_pairs[p, 1]
-        j = element_pairs[p, 2]
-        b = element_pairs[p, 3]
-        pose_element_box(body_rot[i], position[i], elem_rot[a], elem_offset[a], elem_box_lo[a],
-                      elem_box_hi[a], rot_i, origin_i, centre_i, half_i)
-        pose_element_box(body_rot[j], position[j], elem_rot[b], elem_offset[b], elem_box_lo[b],
-                      elem_box_hi[b], rot_j, origin_j, centre_j, half_j)
+        i, a, j, b = element_pairs[p, 0], element_pairs[p, 1], element_pairs[p, 2], element_pairs[p, 3]
+        pose_element(body_rot[i], position[i], elem_rot[a], elem_offset[a], rot_i, origin_i)
+        pose_element(body_rot[j], position[j], elem_rot[b], elem_offset[b], rot_j, origin_j)
         for d in range(3):
-            centre_gap[d] = centre_j[d] - centre_i[d]
             origin_gap[d] = origin_j[d] - origin_i[d]
         cached = axis_cache[p]
-        found = NO_AXIS
-        # A cached support axis is retried before the boxes: it separated last step.
-        if support_axes > 0 and cached >= SUPPORT_AXIS:
-            found = _support_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
-                                             origin_gap, cached, support_axes, axis, local, point)
-            if found == NO_AXIS:
-                found = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, NO_AXIS)
+        if screen == SCREEN_EXACT:
+            found, _ = exact_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
+                                             origin_gap, cached, point)
+        elif screen == SCREEN_BOXES:
+            found, _ = box_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
+                                           origin_gap, cached)
         else:
-            found = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap, cached)
-            if support_axes > 0 and found == NO_AXIS:
-                found = _support_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
-                                                 origin_gap, NO_AXIS, support_axes, axis, local,
-                                                 point)
+            found, _ = rounded_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
+                                               origin_gap, cached, 0.0)
+            if (screen == SCREEN_SWEEP and found == NO_AXIS
+                    and origin_line_gap(elem_params[a], origin_i, rot_i, elem_params[b], origin_j,
+                                        rot_j, point) > 0.0):
+                found = ORIGIN_LINE
         axis_cache[p] = found
         separated[p] = found != NO_AXIS
         if found == NO_AXIS:

@@ -25,7 +25,7 @@ from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
                                    all_spheres, pose_element, solve_element_pair,
                                    sphere_contact, to_own_frame)
-from pardem.contact.obb import NO_AXIS, box_in_world, box_separating_axis
+from pardem.contact.obb import NO_AXIS, direction_gap, origin_line_gap, rounded_separating_axis
 from pardem.contact.walls import element_wall_contact, sphere_wall_contact
 from pardem.forces.pair import _pair_force
 from pardem.jit import kernel
@@ -47,30 +47,6 @@ STAT_FAILED_J = 9
 GAP_SAFETY = 1.5
 STAT_SKIPPED = 10          # pairs skipped on their separation budget
 N_STATS = 11
-
-
-@kernel(inline="always")
-def separation_lower_bound(params_i, origin_i, rot_i, params_j, origin_j, rot_j, ux, uy, uz,
-                           own):
-    """A proven lower bound of the distance between two convex elements: the gap between
-    their projections on the unit direction u (support functions, kernels.support_point);
-    <= 0 when the projections overlap (no conclusion)."""
-    # farthest point of i along +u and of j along -u, in world coordinates
-    support_point(params_i, rot_i[0, 0] * ux + rot_i[1, 0] * uy + rot_i[2, 0] * uz,
-                  rot_i[0, 1] * ux + rot_i[1, 1] * uy + rot_i[2, 1] * uz,
-                  rot_i[0, 2] * ux + rot_i[1, 2] * uy + rot_i[2, 2] * uz, own)
-    reach_i = 0.0
-    for d, u in enumerate((ux, uy, uz)):
-        reach_i += u * (origin_i[d] + rot_i[d, 0] * own[0] + rot_i[d, 1] * own[1]
-                        + rot_i[d, 2] * own[2])
-    support_point(params_j, -(rot_j[0, 0] * ux + rot_j[1, 0] * uy + rot_j[2, 0] * uz),
-                  -(rot_j[0, 1] * ux + rot_j[1, 1] * uy + rot_j[2, 1] * uz),
-                  -(rot_j[0, 2] * ux + rot_j[1, 2] * uy + rot_j[2, 2] * uz), own)
-    reach_j = 0.0
-    for d, u in enumerate((ux, uy, uz)):
-        reach_j += u * (origin_j[d] + rot_j[d, 0] * own[0] + rot_j[d, 1] * own[1]
-                        + rot_j[d, 2] * own[2])
-    return reach_j - reach_i
 
 
 @kernel(inline="always")
@@ -169,14 +145,13 @@ def _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, vel
     stats[STAT_ELASTIC_ENERGY] += once * 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
 
 
-PAIR_SCRATCH_ROWS = 21
+PAIR_SCRATCH_ROWS = 17
 
 
 @kernel
 def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_box_lo, elem_box_hi, elem_reach, elem_centred_sphere, use_gap,
-                pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+                elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
                 max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
                 force, torque, stats, n_owned, with_tangential, with_rolling,
                 work, system, morph, scratch):
@@ -191,19 +166,15 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     rot_j = scratch[3:6]
     origin_i = scratch[6]
     origin_j = scratch[7]
-    centre_i = scratch[8]
-    centre_j = scratch[9]
-    half_i = scratch[10]
-    half_j = scratch[11]
-    centre_gap = scratch[12]
-    midway = scratch[13]
-    normal = scratch[14]
-    point = scratch[15]
-    effective = scratch[16]
-    force_i = scratch[17]
-    torque_i = scratch[18]
-    torque_j = scratch[19]
-    own = scratch[20]
+    origin_gap = scratch[8]
+    midway = scratch[9]
+    normal = scratch[10]
+    point = scratch[11]
+    effective = scratch[12]
+    force_i = scratch[13]
+    torque_i = scratch[14]
+    torque_j = scratch[15]
+    own = scratch[16]
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
@@ -228,30 +199,19 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
             # the screens only catch pairs apart: one that touched last step goes
             # straight to the solve (which finds it apart if it has separated)
             if history_ints[k, TOUCHING] == 0:
-                box_in_world(rot_i, origin_i, elem_box_lo[ei], elem_box_hi[ei], centre_i,
-                             half_i)
-                box_in_world(rot_j, origin_j, elem_box_lo[ej], elem_box_hi[ej], centre_j,
-                             half_j)
                 for d in range(3):
-                    centre_gap[d] = centre_j[d] - centre_i[d]
-                axis = box_separating_axis(rot_i, half_i, rot_j, half_j, centre_gap,
-                                           history_ints[k, AXIS])
+                    origin_gap[d] = origin_j[d] - origin_i[d]
+                axis, axis_gap = rounded_separating_axis(
+                    elem_params[ei], rot_i, elem_params[ej], rot_j, origin_gap,
+                    history_ints[k, AXIS], 0.0)
                 history_ints[k, AXIS] = axis
-                # the true shapes' support functions along the centre line: a proven gap
-                # (the separation budget) and the second screen, for boxes that overlap
-                # only at their empty corners
-                for d in range(3):
-                    centre_gap[d] = origin_j[d] - origin_i[d]
-                length = np.sqrt(centre_gap[0] ** 2 + centre_gap[1] ** 2 + centre_gap[2] ** 2)
-                gap = 0.0
-                if length > 0.0:
-                    gap = separation_lower_bound(
-                        elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
-                        centre_gap[0] / length, centre_gap[1] / length, centre_gap[2] / length,
-                        own)
+                # the true shapes along the origin line: the second screen and, with the
+                # axis's gap, a proven gap (the separation budget)
+                gap = origin_line_gap(elem_params[ei], origin_i, rot_i, elem_params[ej],
+                                      origin_j, rot_j, own)
                 if axis != NO_AXIS or gap > 0.0:
                     _clear_tangential(history_floats, k)
-                    history_floats[k, GAP] = max(0.0, gap)
+                    history_floats[k, GAP] = max(0.0, gap, axis_gap)
                     continue
             warm = history_ints[k, WARM_VALID] != 0
             if warm:
@@ -280,7 +240,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 history_floats[k, LAMBDA] = lam
                 history_ints[k, WARM_VALID] = 1
             if overlap <= 0.0:
-                _set_apart(history_floats, history_ints, k, max(0.0, separation_lower_bound(
+                _set_apart(history_floats, history_ints, k, max(0.0, direction_gap(
                     elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
                     normal[0], normal[1], normal[2], own)))
                 continue

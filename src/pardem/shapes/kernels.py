@@ -418,3 +418,53 @@ def support_point(p, dx, dy, dz, out):
     out[0] = math.copysign(a * rho * s, dx)
     out[1] = math.copysign(b * rho * t, dy)
     out[2] = math.copysign(c * Z, dz)
+
+
+@kernel(inline="always")
+def _interpolated_norm(l1, l2, n):
+    """Upper bound of the dual norm ||u||_q, q = n/(n-1), from ||u||_1 and ||u||_2,
+    without pow.
+
+    Log-convexity of l^p norms in 1/p (Riesz-Thorin; Hoelder's inequality for q in
+    [1, 2]): ||u||_q <= ||u||_1^theta ||u||_2^(1-theta) with 1/q = theta + (1-theta)/2,
+    theta = (n-2)/n, and the right side grows with theta (||u||_1 >= ||u||_2). So theta
+    is rounded up to the next of 0, 1/4, 1/2, 3/4, 7/8 (n = 2, 8/3, 4, 8, 16: square
+    roots only) and 1 (the box) beyond. Exact for n = 2, and for those n where the
+    non-zero |u_i| are equal.
+    """
+    if n == 2.0:
+        return l2
+    if n <= 8.0 / 3.0:
+        return math.sqrt(l2 * math.sqrt(l1 * l2))
+    if n <= 4.0:
+        return math.sqrt(l1 * l2)
+    if n <= 8.0:
+        return math.sqrt(l1 * math.sqrt(l1 * l2))
+    if n <= 16.0:
+        return math.sqrt(l1 * math.sqrt(l1 * math.sqrt(l1 * l2)))
+    return l1
+
+
+@kernel
+def support_bound(p, dx, dy, dz):
+    """An upper bound of the support function h(d) = max_x d . x (own frame), without
+    pow; between h(d) and the tight box's a|d_x| + b|d_y| + c|d_z|.
+
+    The exact h(d) (support_point) is the nested dual norm ||(||(A, B)||_q2, C)||_q1 of
+    A = a|d_x|, B = b|d_y|, C = c|d_z| (seed Eq. 1, octant semi-axes of Eqs. 3-11); each
+    level is bounded by _interpolated_norm (the outer norm grows with each |argument|, so
+    bounding the inner one first is valid); for n1 = n2 one three-term bound (tighter
+    than nesting two). Exact for ellipsoids and along the face normals (for n1 = n2 = 4
+    or 8 also where the non-zero a_i |d_i| are equal). Elsewhere, for n1, n2 in [2, 10], at
+    most 3.2 % above h for n1 = n2 = 4, 2.2 % for 8 and 9.6 % at worst (n1 = n2 = 3,
+    its exponent rounded up the most; tests/shapes/test_kernels.py).
+    """
+    A = _octant_axis(dx, p[0], p[1]) * abs(dx)
+    B = _octant_axis(dy, p[2], p[3]) * abs(dy)
+    C = _octant_axis(dz, p[4], p[5]) * abs(dz)
+    n1 = p[6]
+    n2 = p[7]
+    if n1 == n2:
+        return _interpolated_norm(A + B + C, math.sqrt(A * A + B * B + C * C), n1)
+    in_plane = _interpolated_norm(A + B, math.sqrt(A * A + B * B), n2)
+    return _interpolated_norm(in_plane + C, math.sqrt(in_plane * in_plane + C * C), n1)
