@@ -6,8 +6,9 @@ the insertion's seed, in batches, and accepted when they overlap no body placed 
 (explicit particles, earlier insertions, earlier candidates). Two bodies whose bounding
 spheres overlap are tested exactly: element by element, the rounded-box
 separating-axis test (contact.obb), then the midway-point solve (seed Eqs. 12-13), so
-elongated or blocky grains can be inserted far denser than their bounding spheres allow. A gap of INSERT_GAP times the
-smaller equal-volume radius is kept between accepted bodies.
+elongated or blocky grains can be inserted far denser than their bounding spheres allow.
+A gap of INSERT_GAP times the smaller equal-volume radius is kept between accepted
+bodies.
 
 The stream depends on the seed only, so every rank computes the same bodies, ids and
 orientations whatever the rank count (the MPI layer keeps the ones it owns).
