@@ -199,8 +199,8 @@ def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settin
         bodies    (n_owned, position, velocity, quaternion, angular_momentum, force,
                    torque, inv_mass, inv_inertia, mass, material, predicted_velocity,
                    predicted_angular_velocity, position_at_build, body_rot)
-        elements  (params, offset, rot, equal_radius, box_lo, box_hi, reach,
-                   centred_sphere) of the principal element table
+        elements  (params, offset, rot, equal_radius, reach, centred_sphere) of the
+                   principal element table
         pair_list (pairs, history floats, history ints, e_star, interaction, use_gap,
                    stats)
         walls     (candidates, history floats, history ints, point, normal, e_star,

@@ -30,7 +30,7 @@ def test_dtypes_shapes_and_layout(table):
     np.testing.assert_array_equal(table.shape_elem_start, [0, 1, 4, 5])
     assert table.shape_elem_start.dtype == np.int64
     expected = {"elem_params": (5, 8), "elem_offset": (5, 3), "elem_quat": (5, 4), "elem_equal_radius": (5,),
-                "elem_bound_radius": (5,), "elem_box_lo": (5, 3), "elem_box_hi": (5, 3), "shape_volume": (3,),
+                "elem_bound_radius": (5,), "shape_volume": (3,),
                 "shape_centroid": (3, 3), "shape_principal_moments": (3, 3), "shape_principal_quat": (3, 4),
                 "shape_bound_radius": (3,), "shape_equal_radius": (3,)}
     for name, shape in expected.items():
@@ -48,10 +48,7 @@ def test_element_rows_match_the_shapes(table):
         # The element's own volume-equivalent radius, not the body's.
         radius = (3 * element.shape.volume / (4 * math.pi)) ** (1 / 3)
         assert table.elem_equal_radius[row] == pytest.approx(radius, rel=1e-14)
-        lo, hi = table.elem_box_lo[row], table.elem_box_hi[row]
-        params = element.shape.params()
-        np.testing.assert_array_equal(hi, params[[0, 2, 4]])
-        np.testing.assert_array_equal(lo, -params[[1, 3, 5]])
+        lo, hi = element.shape.box_lo, element.shape.box_hi
         # Bounding radius about the element origin reaches the farthest box-axis tip at least.
         assert np.max(np.abs(np.concatenate([lo, hi]))) <= table.elem_bound_radius[row] <= np.linalg.norm(np.maximum(-lo, hi))
     assert table.elem_equal_radius[0] == pytest.approx(0.002, rel=1e-14)

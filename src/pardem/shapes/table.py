@@ -30,8 +30,6 @@ class ShapeTable:
     elem_quat: np.ndarray  # (E, 4) element own frame -> body own frame
     elem_equal_radius: np.ndarray  # (E,) the element's own volume-equivalent radius
     elem_bound_radius: np.ndarray  # (E,) bounding radius about the element's own origin
-    elem_box_lo: np.ndarray  # (E, 3) (-r_x-, -r_y-, -r_z-)
-    elem_box_hi: np.ndarray  # (E, 3) (r_x+, r_y+, r_z+)
     shape_elem_start: np.ndarray  # (S+1,) int64
     shape_volume: np.ndarray  # (S,)
     shape_centroid: np.ndarray  # (S, 3)
@@ -60,8 +58,6 @@ class ShapeTable:
             elem_quat=frozen([e.orientation for _, e in rows]),
             elem_equal_radius=frozen([e.shape.equal_volume_radius for _, e in rows]),
             elem_bound_radius=frozen([e.shape.origin_bounding_radius for _, e in rows]),
-            elem_box_lo=frozen([e.shape.box_lo for _, e in rows]),
-            elem_box_hi=frozen([e.shape.box_hi for _, e in rows]),
             shape_elem_start=frozen(np.concatenate([[0], np.cumsum(counts)]), dtype=np.int64),
             shape_volume=frozen([s.volume for s in shapes]),
             shape_centroid=frozen([s.centroid for s in shapes]),
