@@ -129,15 +129,15 @@ def separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis, n
     usually still separates next step) along which the elements are more than min_gap
     (>= 0) apart, and the distance bound it gives; (NO_AXIS, 0.0) if none is.
     point: float64[3] scratch."""
-    if 0 <= cached_axis < n_axes:
-        gap = axis_gap(cached_axis, params_i, rot_i, params_j, rot_j, origin_gap, reach, point)
+    # one loop, the cached axis as its first turn: axis_gap is inlined once, not twice
+    first = cached_axis if 0 <= cached_axis < n_axes else NO_AXIS
+    for turn in range(n_axes + 1):
+        axis = first if turn == 0 else turn - 1
+        if axis == NO_AXIS or (turn > 0 and axis == first):
+            continue
+        gap = axis_gap(axis, params_i, rot_i, params_j, rot_j, origin_gap, reach, point)
         if gap > min_gap:
-            return cached_axis, gap
-    for axis in range(n_axes):
-        if axis != cached_axis:
-            gap = axis_gap(axis, params_i, rot_i, params_j, rot_j, origin_gap, reach, point)
-            if gap > min_gap:
-                return axis, gap
+            return axis, gap
     return NO_AXIS, 0.0
 
 
