@@ -55,7 +55,7 @@ def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_qua
         origin_gap[d] = origin_j[d] - origin_i[d]
     # provably more than the gap apart along an axis of the (rounded) boxes: no solve
     axis, _ = rounded_separating_axis(elem_params[ei], rot_i, elem_params[ej], rot_j,
-                                      origin_gap, NO_AXIS, gap)
+                                      origin_gap, NO_AXIS, gap, point)
     if axis != NO_AXIS:
         return False
     overlap, status, _, _ = solve_element_pair(

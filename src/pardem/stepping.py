@@ -104,7 +104,8 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     else:
         _pair_sweep(pairs, position, body_rot, predicted_velocity, predicted_angular_velocity,
                     body_mass, body_material, elem_params, elem_offset, elem_rot,
-                    elem_equal_radius, elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
+                    elem_equal_radius, elem_reach, elem_centred_sphere, use_gap, pair_e_star,
+                    pair_interaction,
                     pair_history_floats, pair_history_ints, tolerance, max_iterations,
                     morph_steps, distance_min_blockiness, dt, clip_attraction, force,
                     torque, pair_stats, n_owned, with_tangential, with_rolling, work,

@@ -18,8 +18,8 @@ normals already cover that case. Three ways to take h (the `reach` argument):
 
     BOX_REACH      the tight box [-r-, r+] (a|L_x| + b|L_y| + c|L_z|): the classic OBB
                    test, exact for boxes
-    ROUNDED_REACH  kernels.support_bound, between the true h and the box, without pow
-                   for n = 2, 4, 8: a box with its corners rounded off towards the shape
+    ROUNDED_REACH  kernels.support_bound, between the true h and the box, square roots
+                   only: a box with its corners rounded off towards the shape
     EXACT_REACH    kernels.support_point, the true h of the convex element (n1, n2 >= 2)
 
 A box of a blocky-but-rounded element sticks out at the corners (n = 4: the corner is
@@ -144,20 +144,19 @@ def separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis, n
 # The screens as called functions (not inlined): each compiles once, not once per caller
 # and unrolled into it, which nearly doubled the default scene's cold start.
 @kernel
-def box_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis):
-    """separating_axis on the 15 box axes with the tight boxes (no scratch point: only
-    the exact reach writes one)."""
+def box_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis, point):
+    """separating_axis on the 15 box axes with the tight boxes."""
     return separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis, N_AXES,
-                           BOX_REACH, 0.0, origin_gap)
+                           BOX_REACH, 0.0, point)
 
 
 @kernel
 def rounded_separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis,
-                            min_gap):
+                            min_gap, point):
     """separating_axis on the 15 box axes with the rounded boxes: the contact sweep's and
-    insertion's screen (no scratch point, as above)."""
+    insertion's screen."""
     return separating_axis(params_i, rot_i, params_j, rot_j, origin_gap, cached_axis, N_AXES,
-                           ROUNDED_REACH, min_gap, origin_gap)
+                           ROUNDED_REACH, min_gap, point)
 
 
 @kernel
@@ -222,7 +221,8 @@ def _screen_pairs(element_pairs, position, body_rot, elem_params, elem_offset, e
     point = scratch[9]
     candidates = 0
     for p in range(element_pairs.shape[0]):
-        i, a, j, b = element_pairs[p, 0], element_pairs[p, 1], element_pairs[p, 2], element_pairs[p, 3]
+        i, a = element_pairs[p, 0], element_pairs[p, 1]
+        j, b = element_pairs[p, 2], element_pairs[p, 3]
         pose_element(body_rot[i], position[i], elem_rot[a], elem_offset[a], rot_i, origin_i)
         pose_element(body_rot[j], position[j], elem_rot[b], elem_offset[b], rot_j, origin_j)
         for d in range(3):
@@ -233,10 +233,10 @@ def _screen_pairs(element_pairs, position, body_rot, elem_params, elem_offset, e
                                              origin_gap, cached, point)
         elif screen == SCREEN_BOXES:
             found, _ = box_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
-                                           origin_gap, cached)
+                                           origin_gap, cached, point)
         else:
             found, _ = rounded_separating_axis(elem_params[a], rot_i, elem_params[b], rot_j,
-                                               origin_gap, cached, 0.0)
+                                               origin_gap, cached, 0.0, point)
             if (screen == SCREEN_SWEEP and found == NO_AXIS
                     and origin_line_gap(elem_params[a], origin_i, rot_i, elem_params[b], origin_j,
                                         rot_j, point) > 0.0):

@@ -151,7 +151,8 @@ PAIR_SCRATCH_ROWS = 17
 @kernel
 def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction, history_floats, history_ints, tolerance,
+                elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
+                history_floats, history_ints, tolerance,
                 max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
                 force, torque, stats, n_owned, with_tangential, with_rolling,
                 work, system, morph, scratch):
@@ -201,9 +202,9 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
             if history_ints[k, TOUCHING] == 0:
                 for d in range(3):
                     origin_gap[d] = origin_j[d] - origin_i[d]
-                axis, axis_gap = rounded_separating_axis(
+                axis, axis_bound = rounded_separating_axis(
                     elem_params[ei], rot_i, elem_params[ej], rot_j, origin_gap,
-                    history_ints[k, AXIS], 0.0)
+                    history_ints[k, AXIS], 0.0, own)
                 history_ints[k, AXIS] = axis
                 # the true shapes along the origin line: the second screen and, with the
                 # axis's gap, a proven gap (the separation budget)
@@ -211,7 +212,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                                       origin_j, rot_j, own)
                 if axis != NO_AXIS or gap > 0.0:
                     _clear_tangential(history_floats, k)
-                    history_floats[k, GAP] = max(0.0, gap, axis_gap)
+                    history_floats[k, GAP] = max(0.0, gap, axis_bound)
                     continue
             warm = history_ints[k, WARM_VALID] != 0
             if warm:
