@@ -8,6 +8,12 @@ the time of a sphere contact and most of a warm superquadric solve (benchmarks/R
 arrays allocate them in an ordinary `njit` wrapper (or in Python) and pass them in.
 Views of the arguments are safe: the caller owns the arrays for the call's duration.
 
+Kernels also take NumPy's error model: a float division by zero gives inf or nan (which
+the kernels guard against where it matters) instead of raising. Python's model puts a
+zero test and an exception path on every division; without them the superquadric step is
+about 4 % faster, the default scene compiles about 12 % quicker (benchmarks/README.md,
+"Start-up"), and loops of divisions can be vectorised (forces.batch).
+
 Numba exposes the switch as the target option `_nrt`; a Numba without it gets plain
 `njit(cache=True)` (correct, only slower).
 """
@@ -21,7 +27,7 @@ NO_REFCOUNT = {"_nrt": False} if hasattr(DefaultOptions, "_nrt") else {}
 
 def kernel(func=None, *, inline: str = "never"):
     """`@kernel` or `@kernel(inline="always")`: a cached, non-allocating Numba kernel."""
-    options = dict(cache=True, inline=inline, **NO_REFCOUNT)
+    options = dict(cache=True, inline=inline, error_model="numpy", **NO_REFCOUNT)
     if func is None:
         return njit(**options)
     return njit(**options)(func)
