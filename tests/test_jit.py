@@ -54,8 +54,20 @@ def test_kernel_refuses_to_allocate():
 
 
 def test_hot_sweeps_are_kernels():
-    from pardem.forces import sweep
+    from pardem.forces import batch, sweep
     from pardem import stepping
     for loop in (sweep._pair_sweep, sweep._sphere_pair_sweep, sweep._wall_sweep,
-                 stepping.advance_spheres, stepping.advance_general):
+                 sweep._flush_pairs, batch.evaluate_queue, stepping.advance_spheres,
+                 stepping.advance_general):
         assert loop.targetoptions.get("_nrt") is False
+
+
+def test_kernels_divide_by_zero_as_numpy_does():
+    """NumPy's error model: no zero test or exception path on a division (what lets the
+    batched laws vectorise), so 1 / 0 is inf and 0 / 0 is nan."""
+    @kernel
+    def ratio(a, b):
+        return a / b
+
+    assert ratio(1.0, 0.0) == np.inf
+    assert np.isnan(ratio(0.0, 0.0))

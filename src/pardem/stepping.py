@@ -28,6 +28,7 @@ trajectory is the same bit for bit however the steps are grouped into calls.
 import numpy as np
 
 from pardem.contact.broad import moved_beyond
+from pardem.forces.batch import BATCH, QUEUE_ROWS
 from pardem.contact.narrow import WORK_ROWS, all_spheres
 from pardem.dynamics.integrator import first_half, kick
 from pardem.forces.sweep import (PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS, STAT_FAILURES,
@@ -84,7 +85,7 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
      wall_e_star, wall_interaction, wall_stats) = walls
     (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
      with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio) = settings
-    work, system, morph, pair_scratch, wall_scratch = scratch
+    work, system, morph, pair_scratch, wall_scratch, queue, queued = scratch
     for b in range(force.shape[0]):
         for d in range(3):
             force[b, d] = 0.0
@@ -100,7 +101,7 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
                            elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
                            pair_history_floats, pair_history_ints, dt, clip_attraction,
                            force, torque, pair_stats, n_owned, with_tangential,
-                           with_rolling, pair_scratch)
+                           with_rolling, pair_scratch, queue, queued)
     else:
         _pair_sweep(pairs, position, body_rot, predicted_velocity, predicted_angular_velocity,
                     body_mass, body_material, elem_params, elem_offset, elem_rot,
@@ -109,13 +110,13 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
                     pair_history_floats, pair_history_ints, tolerance, max_iterations,
                     morph_steps, distance_min_blockiness, dt, clip_attraction, force,
                     torque, pair_stats, n_owned, with_tangential, with_rolling, work,
-                    system, morph, pair_scratch)
+                    system, morph, pair_scratch, queue, queued)
     _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
                 predicted_angular_velocity, body_mass, body_material, elem_params,
                 elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere, wall_point,
                 wall_normal, wall_e_star, wall_interaction, wall_history_floats,
                 wall_history_ints, dt, clip_attraction, force, torque, wall_stats,
-                with_tangential, with_rolling, wall_scratch)
+                with_tangential, with_rolling, wall_scratch, queue, queued)
     return pair_stats[STAT_FAILURES]
 
 
@@ -232,14 +233,16 @@ def advance_general(max_steps, start, bodies, elements, pair_list, walls, settin
 
 
 def scratch_arrays() -> tuple[np.ndarray, ...]:
-    """The step kernels' last five arguments: the narrow-phase workspaces (work, system,
-    morph) and one pair's and one wall contact's poses and vectors. Allocated by the
+    """The step kernels' scratch arrays: the narrow-phase workspaces (work, system,
+    morph), one pair's and one wall contact's poses and vectors, and the batched laws'
+    queue (forces.batch). Allocated by the
     caller, once: a kernel runs without reference counting and cannot allocate, and an
     allocating wrapper around it would be one more level of linked code to optimise
     at every cold start (benchmarks/README.md, "Start-up")."""
     return (np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
             np.zeros((max(PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS), 3)),
-            np.zeros((WALL_SCRATCH_ROWS, 3)))
+            np.zeros((WALL_SCRATCH_ROWS, 3)), np.zeros(QUEUE_ROWS * BATCH),
+            np.zeros(BATCH, dtype=np.int64))
 
 
 def serial_ghosts(bodies: tuple) -> tuple:

@@ -335,3 +335,24 @@ def test_cold_pairs_the_default_schedule_misses_are_rescued_by_the_finer_retry(c
     e_j = ref.Element(pj, oj, qj / np.linalg.norm(qj))
     ov_ref = ref.contact(e_i, e_j)[0]
     assert out["overlap"][0] == pytest.approx(ov_ref, rel=1e-6, abs=1e-12)
+
+
+def test_spheres_apart_is_exact_next_to_touching():
+    """spheres_apart (the sphere sweeps' early skip) never calls apart a pair that
+    sphere_contact finds touching, however close to r_i + r_j the distance rounds, and
+    it does skip pairs a relative 1e-9 beyond."""
+    from pardem.contact.narrow import sphere_contact, spheres_apart
+    rng = np.random.default_rng(17)
+    normal, point = np.zeros(3), np.zeros(3)
+    for _ in range(2000):
+        r_i, r_j = rng.uniform(1e-4, 1e-2, 2)
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        c_i = rng.uniform(-0.05, 0.05, 3)
+        for relative in (-1e-15, -4e-16, 0.0, 2e-16, 4e-16, 1e-15, 1e-9):
+            c_j = c_i + (r_i + r_j) * (1.0 + relative) * direction
+            overlap = sphere_contact(c_i, r_i, c_j, r_j, normal, point)
+            if spheres_apart(c_i, r_i, c_j, r_j):
+                assert overlap <= 0.0
+            if relative >= 1e-9:
+                assert spheres_apart(c_i, r_i, c_j, r_j)

@@ -3,8 +3,18 @@ import numpy as np
 
 from pardem.forces.effective import effective_shear_modulus
 from pardem.forces.normal import hertz_elastic_force
-from pardem.forces.tangential import (advance_history, max_tangential_displacement,
-                                      project_history, tangential_force)
+from pardem.forces.tangential import (advanced_history, max_tangential_displacement,
+                                      projected_history, tangential_force)
+
+
+def advance_history(hist, vt_x, vt_y, vt_z, dt, d_max):
+    """advanced_history on a 3-vector, in place; returns the length."""
+    *hist[:], length = advanced_history(*hist, vt_x, vt_y, vt_z, dt, d_max)
+    return length
+
+
+def project_history(hist, n):
+    hist[:] = projected_history(*hist, *n)
 
 E, NU, R_STAR, M_STAR, MU = 1e8, 0.25, 1.25e-3, 8e-5, 0.3
 E_STAR = E / (2 * (1 - NU**2))
@@ -20,7 +30,7 @@ def test_constant_slip_saturates_at_coulomb_limit():
     previous = 0.0
     for step in range(1, 201):
         length = advance_history(hist, v_t[0], v_t[1], v_t[2], dt, d_max)
-        f = np.array(tangential_force(hist, length, 0.0, 0.0, 0.0, f_e, f_e, M_STAR, MU,
+        f = np.array(tangential_force(*hist, length, 0.0, 0.0, 0.0, f_e, f_e, M_STAR, MU,
                                       0.0, d_max))
         z = min(step / 100, 1.0)
         assert np.isclose(np.linalg.norm(f), MU * f_e * (1 - (1 - z) ** 1.5), rtol=1e-9)
@@ -36,7 +46,7 @@ def test_initial_stiffness_is_mindlin():
     f_e = hertz_elastic_force(DELTA, E_STAR, R_STAR)
     d_max = max_tangential_displacement(MU, SLIP, DELTA)
     hist = np.array([1e-6 * d_max, 0.0, 0.0])
-    f = tangential_force(hist, hist[0], 0.0, 0.0, 0.0, f_e, f_e, M_STAR, MU, 0.0, d_max)
+    f = tangential_force(*hist, hist[0], 0.0, 0.0, 0.0, f_e, f_e, M_STAR, MU, 0.0, d_max)
     k_t = -f[0] / hist[0]
     assert np.isclose(k_t, 8 * effective_shear_modulus(E, NU, E, NU) * np.sqrt(R_STAR * DELTA),
                       rtol=1e-5)
@@ -46,10 +56,10 @@ def test_damping_opposes_slip_and_total_is_capped():
     f_e = hertz_elastic_force(DELTA, E_STAR, R_STAR)
     d_max = max_tangential_displacement(MU, SLIP, DELTA)
     hist = np.zeros(3)
-    f = np.array(tangential_force(hist, 0.0, 0.0, 0.0, -1e-3, f_e, f_e, M_STAR, MU, 0.3, d_max))
+    f = np.array(tangential_force(*hist, 0.0, 0.0, 0.0, -1e-3, f_e, f_e, M_STAR, MU, 0.3, d_max))
     c_t = 0.3 * np.sqrt(6 * MU * M_STAR * f_e / d_max)
     assert np.allclose(f, [0, 0, c_t * 1e-3], rtol=1e-12)
-    fast = np.array(tangential_force(hist, 0.0, 10.0, 0.0, 0.0, f_e, 0.5 * f_e, M_STAR, MU,
+    fast = np.array(tangential_force(*hist, 0.0, 10.0, 0.0, 0.0, f_e, 0.5 * f_e, M_STAR, MU,
                                      0.3, d_max))
     assert np.isclose(np.linalg.norm(fast), MU * 0.5 * f_e, rtol=1e-14) and fast[0] < 0
 
@@ -82,7 +92,7 @@ def test_a_sliding_spring_has_no_damping():
         d_max = max_tangential_displacement(MU, SLIP, DELTA * rng.uniform(0.5, 2.0))
         hist = np.zeros(3)
         length = advance_history(hist, 0.0, 1.0, 0.0, 2.0 * d_max, d_max)  # capped
-        f = tangential_force(hist, length, 0.0, 0.3, 0.0, f_e, f_e, M_STAR, MU, 0.3, d_max)
+        f = tangential_force(*hist, length, 0.0, 0.3, 0.0, f_e, f_e, M_STAR, MU, 0.3, d_max)
         assert f[0] == 0.0 and f[2] == 0.0
         assert abs(f[1] / (-MU * f_e) - 1.0) < 1e-15
 

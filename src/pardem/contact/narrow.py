@@ -82,6 +82,9 @@ SURFACE_MAX_ITERATIONS = 60
 # The second cold attempt after a failed first one (benchmarks/README.md, stress suite).
 RETRY_EXTRA_MORPH_STEPS = 2
 RETRY_ITERATION_FACTOR = 2
+# spheres_apart: (r_i + r_j)^2 times this still exceeds the rounded square of a distance
+# whose rounded root is r_i + r_j or below (a few ulps), so its "apart" is exact
+APART_MARGIN = 1.0 + 1e-12
 DENSITY_FLOOR = 1e-300  # keeps h^(1/m - 1) finite at an element's exact centre
 
 # rows of the (WORK_ROWS, 3) scratch array: 0 own-frame gradient, 1 previous X, 2/3-5 and
@@ -829,6 +832,17 @@ def sphere_contact(c_i, r_i, c_j, r_j, normal, point):
     for a in range(3):
         point[a] = c_i[a] + half * normal[a]
     return r_i + r_j - d
+
+
+@kernel(inline="always")
+def spheres_apart(c_i, r_i, c_j, r_j):
+    """True when two spheres are certainly apart: the squared centre distance exceeds
+    (r_i + r_j)^2 by more than its rounding, so sphere_contact's overlap is negative too."""
+    d0 = c_j[0] - c_i[0]
+    d1 = c_j[1] - c_i[1]
+    d2 = c_j[2] - c_i[2]
+    reach = r_i + r_j
+    return d0 * d0 + d1 * d1 + d2 * d2 > APART_MARGIN * reach * reach
 
 
 @kernel(inline="always")

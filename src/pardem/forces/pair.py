@@ -21,9 +21,12 @@ Parameter vectors (float64, built once per pair of materials / elements):
 Specialisation: the four public kernels (one contact each, for tests and single-contact
 use) differ only in which terms they evaluate and are made from one body,
 ``_pair_force``, inlined at the Numba IR level with literal True/False flags, so LLVM
-removes the unused branches. The contact sweeps (forces.sweep) inline ``_pair_force``
-with the scene's with_tangential / with_rolling flags as runtime booleans: a term the
-scene lacks costs one branch per contact (bench_specialise: 1 - 6 % for the rolling law).
+removes the unused branches. ``_pair_force`` is three pure scalar functions:
+``relative_velocity``, ``contact_law`` (Eqs. 14-17: the force on j and the new history)
+and ``contact_torques`` (with Eq. 18). The contact sweeps (forces.sweep) call the same
+three on batches of contacts (forces.batch), so their forces are the single-contact
+kernels' bit for bit; a term the scene lacks (with_tangential, with_rolling) is not
+evaluated (bench_specialise: 1 - 6 % for the rolling law).
 """
 import numpy as np
 
@@ -32,8 +35,8 @@ from pardem.forces.effective import (effective_mass, effective_modulus,
                                      effective_radius, slip_ratio)
 from pardem.forces.normal import normal_force
 from pardem.forces.rolling import rolling_torque
-from pardem.forces.tangential import (advance_history, max_tangential_displacement,
-                                      project_history, tangential_force)
+from pardem.forces.tangential import (advanced_history, max_tangential_displacement,
+                                      projected_history, tangential_force)
 
 EFF_E_STAR, EFF_R_STAR, EFF_M_STAR = 0, 1, 2
 INT_C_N, INT_C_T, INT_MU_S, INT_MU_R, INT_SLIP_RATIO = 0, 1, 2, 3, 4
@@ -52,51 +55,87 @@ def interaction_parameters(c_n, c_t, mu_s, mu_r, e_i, nu_i, e_j, nu_j):
 
 
 @kernel(inline="always")
-def _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
-                interaction, history, dt, clip_attraction, force_i, torque_i, torque_j,
-                with_tangential, with_rolling):
-    """Shared body of the pair kernels; returns (f_n, F_n^e): the applied normal force
-    and its elastic part."""
-    nx, ny, nz = normal[0], normal[1], normal[2]
+def relative_velocity(point, x_i, v_i, w_i, x_j, v_j, w_j):
+    """The lever arms r_i = X - x_i, r_j = X - x_j and v_rel, the velocity of j relative
+    to i at X: (r_i, r_j, v_rel) as nine scalars."""
     rix, riy, riz = point[0] - x_i[0], point[1] - x_i[1], point[2] - x_i[2]
     rjx, rjy, rjz = point[0] - x_j[0], point[1] - x_j[1], point[2] - x_j[2]
     vx = (v_j[0] + w_j[1] * rjz - w_j[2] * rjy) - (v_i[0] + w_i[1] * riz - w_i[2] * riy)
     vy = (v_j[1] + w_j[2] * rjx - w_j[0] * rjz) - (v_i[1] + w_i[2] * rix - w_i[0] * riz)
     vz = (v_j[2] + w_j[0] * rjy - w_j[1] * rjx) - (v_i[2] + w_i[0] * riy - w_i[1] * rix)
+    return rix, riy, riz, rjx, rjy, rjz, vx, vy, vz
+
+
+@kernel(inline="always")
+def contact_law(delta, nx, ny, nz, vx, vy, vz, h_x, h_y, h_z, e_star, r_star, m_star,
+                c_n, c_t, mu_s, slip_ratio, dt, clip_attraction, with_tangential):
+    """The force on j of one contact, Eqs. 14-17, from scalars only (so that a sweep can
+    evaluate many contacts in one SIMD loop): overlap delta, unit normal n, v_rel,
+    tangential history h. Returns (f_n, F_n^e, F_x, F_y, F_z, h_x, h_y, h_z): the
+    applied normal force and its elastic part, the total force on j and the new
+    history (unchanged without the tangential law)."""
     v_n = vx * nx + vy * ny + vz * nz
-    m_star = effective[EFF_M_STAR]
-    f_n, f_n_elastic = normal_force(delta, v_n, effective[EFF_E_STAR],
-                                    effective[EFF_R_STAR], m_star, interaction[INT_C_N],
+    f_n, f_n_elastic = normal_force(delta, v_n, e_star, r_star, m_star, c_n,
                                     clip_attraction)
-    fx, fy, fz = f_n * nx, f_n * ny, f_n * nz  # force on j
+    fx, fy, fz = f_n * nx, f_n * ny, f_n * nz
     if with_tangential:
         vtx, vty, vtz = vx - v_n * nx, vy - v_n * ny, vz - v_n * nz
-        mu_s = interaction[INT_MU_S]
-        delta_t_max = max_tangential_displacement(mu_s, interaction[INT_SLIP_RATIO], delta)
-        project_history(history, normal)
-        length = advance_history(history, vtx, vty, vtz, dt, delta_t_max)
-        ftx, fty, ftz = tangential_force(history, length, vtx, vty, vtz, f_n_elastic, f_n,
-                                         m_star, mu_s, interaction[INT_C_T], delta_t_max)
+        delta_t_max = max_tangential_displacement(mu_s, slip_ratio, delta)
+        h_x, h_y, h_z = projected_history(h_x, h_y, h_z, nx, ny, nz)
+        h_x, h_y, h_z, length = advanced_history(h_x, h_y, h_z, vtx, vty, vtz, dt,
+                                                 delta_t_max)
+        ftx, fty, ftz = tangential_force(h_x, h_y, h_z, length, vtx, vty, vtz, f_n_elastic,
+                                         f_n, m_star, mu_s, c_t, delta_t_max)
         fx += ftx
         fy += fty
         fz += ftz
-    force_i[0], force_i[1], force_i[2] = -fx, -fy, -fz
-    # torque about each centre of mass: r x F with F_i = -F_j
-    torque_i[0] = -(riy * fz - riz * fy)
-    torque_i[1] = -(riz * fx - rix * fz)
-    torque_i[2] = -(rix * fy - riy * fx)
-    torque_j[0] = rjy * fz - rjz * fy
-    torque_j[1] = rjz * fx - rjx * fz
-    torque_j[2] = rjx * fy - rjy * fx
+    return f_n, f_n_elastic, fx, fy, fz, h_x, h_y, h_z
+
+
+@kernel(inline="always")
+def contact_torques(rix, riy, riz, rjx, rjy, rjz, fx, fy, fz, omega_x, omega_y, omega_z,
+                    mu_r, r_star, f_n, with_rolling):
+    """Torques about the centres of mass from the force F on j (F_i = -F), plus the
+    rolling resistance (Eq. 18) when with_rolling; omega: w_j - w_i. Returns (T_i, T_j)
+    as six scalars."""
+    tix = -(riy * fz - riz * fy)
+    tiy = -(riz * fx - rix * fz)
+    tiz = -(rix * fy - riy * fx)
+    tjx = rjy * fz - rjz * fy
+    tjy = rjz * fx - rjx * fz
+    tjz = rjx * fy - rjy * fx
     if with_rolling:
-        mx, my, mz = rolling_torque(w_j[0] - w_i[0], w_j[1] - w_i[1], w_j[2] - w_i[2],
-                                    interaction[INT_MU_R], effective[EFF_R_STAR], abs(f_n))
-        torque_j[0] += mx
-        torque_j[1] += my
-        torque_j[2] += mz
-        torque_i[0] -= mx
-        torque_i[1] -= my
-        torque_i[2] -= mz
+        mx, my, mz = rolling_torque(omega_x, omega_y, omega_z, mu_r, r_star, abs(f_n))
+        tjx += mx
+        tjy += my
+        tjz += mz
+        tix -= mx
+        tiy -= my
+        tiz -= mz
+    return tix, tiy, tiz, tjx, tjy, tjz
+
+
+@kernel(inline="always")
+def _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
+                interaction, history, dt, clip_attraction, force_i, torque_i, torque_j,
+                with_tangential, with_rolling):
+    """Shared body of the pair kernels; returns (f_n, F_n^e): the applied normal force
+    and its elastic part."""
+    rix, riy, riz, rjx, rjy, rjz, vx, vy, vz = relative_velocity(point, x_i, v_i, w_i,
+                                                                 x_j, v_j, w_j)
+    f_n, f_n_elastic, fx, fy, fz, h_x, h_y, h_z = contact_law(
+        delta, normal[0], normal[1], normal[2], vx, vy, vz, history[0], history[1],
+        history[2], effective[EFF_E_STAR], effective[EFF_R_STAR], effective[EFF_M_STAR],
+        interaction[INT_C_N], interaction[INT_C_T], interaction[INT_MU_S],
+        interaction[INT_SLIP_RATIO], dt, clip_attraction, with_tangential)
+    if with_tangential:
+        history[0], history[1], history[2] = h_x, h_y, h_z
+    force_i[0], force_i[1], force_i[2] = -fx, -fy, -fz
+    (torque_i[0], torque_i[1], torque_i[2], torque_j[0], torque_j[1],
+     torque_j[2]) = contact_torques(rix, riy, riz, rjx, rjy, rjz, fx, fy, fz,
+                                    w_j[0] - w_i[0], w_j[1] - w_i[1], w_j[2] - w_i[2],
+                                    interaction[INT_MU_R], effective[EFF_R_STAR], f_n,
+                                    with_rolling)
     return f_n, f_n_elastic
 
 

@@ -15,6 +15,10 @@ terms a scene does not use. A scene of spheres runs `_sphere_pair_sweep`, which 
 no Newton solver (stepping.select_advance). Two spheres centred on their bodies skip the
 separation budget, the rotations, the box test and the Newton solve (closed form).
 
+Each sweep finds its touching contacts and queues them; their laws run in batches
+(forces.batch: one vectorised loop per BATCH contacts), and forces, torques and
+histories are accumulated in the pairs' order, so the sums do not depend on the batch.
+
 The sweeps are `pardem.jit.kernel` loops, without reference counting (which made every
 array view an atomic operation), called by the step kernels (pardem.stepping), which
 allocate their scratch arrays.
@@ -24,10 +28,13 @@ import numpy as np
 from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
                                    all_spheres, pose_element, solve_element_pair,
-                                   sphere_contact, to_own_frame)
+                                   sphere_contact, spheres_apart, to_own_frame)
 from pardem.contact.obb import NO_AXIS, direction_gap, origin_line_gap, rounded_separating_axis
 from pardem.contact.walls import element_wall_contact, sphere_wall_contact
-from pardem.forces.pair import _pair_force
+from pardem.forces.batch import (BATCH, Q_DELTA, Q_FN, Q_FN_ELASTIC, Q_FX, Q_FY, Q_FZ,
+                                 Q_HX, Q_HY, Q_HZ, Q_MU_R, Q_R_STAR, Q_RIX, Q_RIY, Q_RIZ,
+                                 Q_RJX, Q_RJY, Q_RJZ, evaluate_queue, queue_contact)
+from pardem.forces.pair import contact_torques
 from pardem.jit import kernel
 from pardem.shapes.kernels import support_point
 
@@ -112,40 +119,74 @@ def _still_apart(history_floats, k, velocity, angular_velocity, bi, bj, reach_i,
 
 
 @kernel(inline="always")
-def _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, velocity,
-                        angular_velocity, body_mass, body_material, elem_equal_radius,
-                        pair_e_star, pair_interaction, history_floats, dt, clip_attraction,
-                        force, torque, stats, once, with_tangential, with_rolling, effective,
-                        force_i, torque_i, torque_j):
-    """The contact laws of touching element pair k (row k of the history), accumulated
-    into both bodies' force and torque, and its counters (weight `once`): shared by the
-    sweeps. effective, force_i, torque_i, torque_j: scratch rows."""
+def _queue_pair(queue, queued, n, k, bi, ei, bj, ej, overlap, normal, point, position,
+                velocity, angular_velocity, body_mass, body_material, elem_equal_radius,
+                pair_e_star, pair_interaction, history_floats, effective):
+    """Queue touching element pair k (row k of the history) as column n for the batched
+    laws (forces.batch): effective parameters [E*, R*, m*] of its materials, elements and
+    bodies, its materials' interaction parameters."""
     r_i = elem_equal_radius[ei]
     r_j = elem_equal_radius[ej]
-    e_star = pair_e_star[body_material[bi], body_material[bj]]
-    effective[0] = e_star
+    effective[0] = pair_e_star[body_material[bi], body_material[bj]]
     effective[1] = r_i * r_j / (r_i + r_j)
     effective[2] = body_mass[bi] * body_mass[bj] / (body_mass[bi] + body_mass[bj])
-    f_n, f_elastic = _pair_force(
-        overlap, normal, point, position[bi], velocity[bi], angular_velocity[bi],
-        position[bj], velocity[bj], angular_velocity[bj], effective,
-        pair_interaction[body_material[bi], body_material[bj]], history_floats[k], dt,
-        clip_attraction, force_i, torque_i, torque_j, with_tangential, with_rolling)
-    for d in range(3):
-        force[bi, d] += force_i[d]
-        force[bj, d] -= force_i[d]
-        torque[bi, d] += torque_i[d]
-        torque[bj, d] += torque_j[d]
-    stats[STAT_CONTACTS] += once
-    smaller = min(r_i, r_j)
-    if overlap > stats[STAT_MAX_OVERLAP_RATIO] * smaller:  # divide only for a new worst
-        stats[STAT_MAX_OVERLAP_RATIO] = overlap / smaller
-        stats[STAT_WORST_I] = bi
-        stats[STAT_WORST_J] = bj
-    stats[STAT_ELASTIC_ENERGY] += once * 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
+    queued[n] = k
+    queue_contact(queue, n, overlap, normal, point, position[bi], velocity[bi],
+                  angular_velocity[bi], position[bj], velocity[bj], angular_velocity[bj],
+                  effective, pair_interaction[body_material[bi], body_material[bj]],
+                  history_floats[k])
 
 
-PAIR_SCRATCH_ROWS = 17
+@kernel
+def _flush_pairs(queue, queued, n, pairs, angular_velocity, elem_equal_radius,
+                 history_floats, dt, clip_attraction, force, torque, stats, n_owned,
+                 with_tangential, with_rolling):
+    """The laws of the n queued element pairs (forces.batch.evaluate_queue), then their
+    forces, torques (forces.pair's conventions: F_i = -F_j), new histories and counters,
+    accumulated in queue order (the pairs' order): the sums are those of one contact
+    at a time (forces.pair._pair_force), bit for bit. `once` weighs a pair in the counters
+    (_pair_sweep)."""
+    evaluate_queue(queue, n, dt, clip_attraction, with_tangential)
+    for c in range(n):
+        k = queued[c]
+        bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
+        fx, fy, fz = queue[Q_FX * BATCH + c], queue[Q_FY * BATCH + c], queue[Q_FZ * BATCH + c]
+        f_n = queue[Q_FN * BATCH + c]
+        if with_tangential:
+            history_floats[k, 0] = queue[Q_HX * BATCH + c]
+            history_floats[k, 1] = queue[Q_HY * BATCH + c]
+            history_floats[k, 2] = queue[Q_HZ * BATCH + c]
+        tix, tiy, tiz, tjx, tjy, tjz = contact_torques(
+            queue[Q_RIX * BATCH + c], queue[Q_RIY * BATCH + c], queue[Q_RIZ * BATCH + c], queue[Q_RJX * BATCH + c],
+            queue[Q_RJY * BATCH + c], queue[Q_RJZ * BATCH + c], fx, fy, fz,
+            angular_velocity[bj, 0] - angular_velocity[bi, 0],
+            angular_velocity[bj, 1] - angular_velocity[bi, 1],
+            angular_velocity[bj, 2] - angular_velocity[bi, 2], queue[Q_MU_R * BATCH + c],
+            queue[Q_R_STAR * BATCH + c], f_n, with_rolling)
+        force[bi, 0] += -fx
+        force[bi, 1] += -fy
+        force[bi, 2] += -fz
+        force[bj, 0] -= -fx
+        force[bj, 1] -= -fy
+        force[bj, 2] -= -fz
+        torque[bi, 0] += tix
+        torque[bi, 1] += tiy
+        torque[bi, 2] += tiz
+        torque[bj, 0] += tjx
+        torque[bj, 1] += tjy
+        torque[bj, 2] += tjz
+        once = 1.0 if bi < n_owned else 0.0
+        overlap = queue[Q_DELTA * BATCH + c]
+        stats[STAT_CONTACTS] += once
+        smaller = min(elem_equal_radius[ei], elem_equal_radius[ej])
+        if overlap > stats[STAT_MAX_OVERLAP_RATIO] * smaller:  # divide only for a new worst
+            stats[STAT_MAX_OVERLAP_RATIO] = overlap / smaller
+            stats[STAT_WORST_I] = bi
+            stats[STAT_WORST_J] = bj
+        stats[STAT_ELASTIC_ENERGY] += once * 0.4 * queue[Q_FN_ELASTIC * BATCH + c] * overlap
+
+
+PAIR_SCRATCH_ROWS = 14
 
 
 @kernel
@@ -155,7 +196,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 history_floats, history_ints, tolerance,
                 max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
                 force, torque, stats, n_owned, with_tangential, with_rolling,
-                work, system, morph, scratch):
+                work, system, morph, scratch, queue, queued):
     """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
     accumulated into force and torque; with_tangential / with_rolling switch Eqs. 16-17 and
     18 (a scene without a term never evaluates it). Rows below n_owned are this rank's
@@ -172,16 +213,20 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     normal = scratch[10]
     point = scratch[11]
     effective = scratch[12]
-    force_i = scratch[13]
-    torque_i = scratch[14]
-    torque_j = scratch[15]
-    own = scratch[16]
+    own = scratch[13]
+    n_queued = 0
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
         if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
             # two spheres at their bodies' centres: the exact contact in closed form, no
             # rotation, box test or Newton solve, and cheaper than the separation budget
+            if spheres_apart(position[bi], elem_params[ei, 0], position[bj],
+                             elem_params[ej, 0]):
+                if history_ints[k, TOUCHING] != 0:
+                    history_ints[k, TOUCHING] = 0
+                    _clear_tangential(history_floats, k)
+                continue
             overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
                                      elem_params[ej, 0], normal, point)
             if overlap <= 0.0:
@@ -246,14 +291,22 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                     normal[0], normal[1], normal[2], own)))
                 continue
         history_ints[k, TOUCHING] = 1
-        _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, velocity,
-                            angular_velocity, body_mass, body_material, elem_equal_radius,
-                            pair_e_star, pair_interaction, history_floats, dt,
-                            clip_attraction, force, torque, stats, once, with_tangential,
-                            with_rolling, effective, force_i, torque_i, torque_j)
+        _queue_pair(queue, queued, n_queued, k, bi, ei, bj, ej, overlap, normal, point,
+                    position, velocity, angular_velocity, body_mass, body_material,
+                    elem_equal_radius, pair_e_star, pair_interaction, history_floats,
+                    effective)
+        n_queued += 1
+        if n_queued == BATCH:
+            _flush_pairs(queue, queued, n_queued, pairs, angular_velocity,
+                         elem_equal_radius, history_floats, dt, clip_attraction, force,
+                         torque, stats, n_owned, with_tangential, with_rolling)
+            n_queued = 0
+    _flush_pairs(queue, queued, n_queued, pairs, angular_velocity, elem_equal_radius,
+                 history_floats, dt, clip_attraction, force, torque, stats, n_owned,
+                 with_tangential, with_rolling)
 
 
-SPHERE_SCRATCH_ROWS = 11
+SPHERE_SCRATCH_ROWS = 8
 
 
 @kernel
@@ -261,12 +314,14 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
                        body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                        elem_reach, elem_centred_sphere, use_gap, pair_e_star,
                        pair_interaction, history_floats, history_ints, dt, clip_attraction,
-                       force, torque, stats, n_owned, with_tangential, with_rolling, scratch):
+                       force, torque, stats, n_owned, with_tangential, with_rolling, scratch,
+                       queue, queued):
     """_pair_sweep for a scene whose elements are all spheres (clumps of spheres
-    included): its budget skip and contact laws (_apply_contact_laws), with the
-    closed-form sphere contact in place of the screens and the solve, so no Newton
-    solver, box test or support function is compiled. A sphere off its body's centre is
-    posed as _pair_sweep poses it (pose_element): the same forces, bit for bit
+    included): its budget skip and contact laws, with the closed-form sphere contact in
+    place of the screens and the solve, so no Newton solver, box test or support
+    function is compiled. The touching pairs' laws run in batches (forces.batch: queue,
+    queued), the same forces bit for bit. A sphere off its body's centre is posed as
+    _pair_sweep poses it (pose_element): the same forces, bit for bit
     (tests/forces/test_sweep.py); an apart pair's budget is its exact gap."""
     rot_i = scratch[0:3]
     origin_i = scratch[3]
@@ -274,13 +329,17 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
     normal = scratch[5]
     point = scratch[6]
     effective = scratch[7]
-    force_i = scratch[8]
-    torque_i = scratch[9]
-    torque_j = scratch[10]
+    n_queued = 0
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
         if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
+            if spheres_apart(position[bi], elem_params[ei, 0], position[bj],
+                             elem_params[ej, 0]):
+                if history_ints[k, TOUCHING] != 0:
+                    history_ints[k, TOUCHING] = 0
+                    _clear_tangential(history_floats, k)
+                continue
             overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
                                      elem_params[ej, 0], normal, point)
         elif use_gap and _still_apart(history_floats, k, velocity, angular_velocity, bi,
@@ -299,26 +358,72 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
             _set_apart(history_floats, history_ints, k, -overlap)
             continue
         history_ints[k, TOUCHING] = 1
-        _apply_contact_laws(k, bi, ei, bj, ej, overlap, normal, point, position, velocity,
-                            angular_velocity, body_mass, body_material, elem_equal_radius,
-                            pair_e_star, pair_interaction, history_floats, dt,
-                            clip_attraction, force, torque, stats, once, with_tangential,
-                            with_rolling, effective, force_i, torque_i, torque_j)
+        _queue_pair(queue, queued, n_queued, k, bi, ei, bj, ej, overlap, normal, point,
+                    position, velocity, angular_velocity, body_mass, body_material,
+                    elem_equal_radius, pair_e_star, pair_interaction, history_floats,
+                    effective)
+        n_queued += 1
+        if n_queued == BATCH:
+            _flush_pairs(queue, queued, n_queued, pairs, angular_velocity,
+                         elem_equal_radius, history_floats, dt, clip_attraction, force,
+                         torque, stats, n_owned, with_tangential, with_rolling)
+            n_queued = 0
+    _flush_pairs(queue, queued, n_queued, pairs, angular_velocity, elem_equal_radius,
+                 history_floats, dt, clip_attraction, force, torque, stats, n_owned,
+                 with_tangential, with_rolling)
 
 
-WALL_SCRATCH_ROWS = 12
+WALL_SCRATCH_ROWS = 9
+
+
+@kernel
+def _flush_walls(queue, queued, n, candidates, angular_velocity, elem_equal_radius,
+                 history_floats, dt, clip_attraction, force, torque, stats, with_tangential,
+                 with_rolling):
+    """_flush_pairs for n queued element-wall contacts (candidate rows): the body takes
+    F_i = -F and T_i, the wall nothing."""
+    evaluate_queue(queue, n, dt, clip_attraction, with_tangential)
+    for c in range(n):
+        k = queued[c]
+        b, e, w = candidates[k, 0], candidates[k, 1], candidates[k, 2]
+        fx, fy, fz = queue[Q_FX * BATCH + c], queue[Q_FY * BATCH + c], queue[Q_FZ * BATCH + c]
+        if with_tangential:
+            history_floats[k, 0] = queue[Q_HX * BATCH + c]
+            history_floats[k, 1] = queue[Q_HY * BATCH + c]
+            history_floats[k, 2] = queue[Q_HZ * BATCH + c]
+        tix, tiy, tiz, tjx, tjy, tjz = contact_torques(
+            queue[Q_RIX * BATCH + c], queue[Q_RIY * BATCH + c], queue[Q_RIZ * BATCH + c],
+            queue[Q_RJX * BATCH + c], queue[Q_RJY * BATCH + c], queue[Q_RJZ * BATCH + c],
+            fx, fy, fz, 0.0 - angular_velocity[b, 0], 0.0 - angular_velocity[b, 1],
+            0.0 - angular_velocity[b, 2], queue[Q_MU_R * BATCH + c],
+            queue[Q_R_STAR * BATCH + c], queue[Q_FN * BATCH + c], with_rolling)
+        force[b, 0] += -fx
+        force[b, 1] += -fy
+        force[b, 2] += -fz
+        torque[b, 0] += tix
+        torque[b, 1] += tiy
+        torque[b, 2] += tiz
+        overlap = queue[Q_DELTA * BATCH + c]
+        stats[STAT_CONTACTS] += 1.0
+        ratio = overlap / elem_equal_radius[e]
+        if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
+            stats[STAT_MAX_OVERLAP_RATIO] = ratio
+            stats[STAT_WORST_I] = b
+            stats[STAT_WORST_J] = -2.0 - w  # -2 - wall index: tells walls from bodies
+        # 8/15 E* sqrt(R*) delta^(5/2)
+        stats[STAT_ELASTIC_ENERGY] += 0.4 * queue[Q_FN_ELASTIC * BATCH + c] * overlap
 
 
 @kernel
 def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_centred_sphere, wall_point, wall_normal, wall_e_star, wall_interaction, history_floats,
-                history_ints, dt, clip_attraction, force, torque, stats, with_tangential,
-                with_rolling,
-                scratch):
+                elem_centred_sphere, wall_point, wall_normal, wall_e_star, wall_interaction,
+                history_floats, history_ints, dt, clip_attraction, force, torque, stats,
+                with_tangential, with_rolling, scratch, queue, queued):
     """Every element-wall candidate of a step (candidates: rows (body row, element,
-    wall)), contact laws accumulated into force and torque; a rigid, immovable flat wall
-    (R* = R_i, m* = m_i, physics.md). with_tangential / with_rolling as in _pair_sweep."""
+    wall)), contact laws (in batches, forces.batch) accumulated into force and torque; a
+    rigid, immovable flat wall (R* = R_i, m* = m_i, physics.md). with_tangential /
+    with_rolling as in _pair_sweep."""
     rot = scratch[0:3]
     origin = scratch[3]
     own_buf = scratch[4]
@@ -326,9 +431,7 @@ def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body
     point = scratch[6]
     effective = scratch[7]
     still = scratch[8]  # the wall's (zero) velocity and angular velocity
-    force_i = scratch[9]
-    torque_i = scratch[10]
-    torque_wall = scratch[11]  # computed, unused: the wall takes no torque
+    n_queued = 0
     for k in range(candidates.shape[0]):
         b, e, w = candidates[k, 0], candidates[k, 1], candidates[k, 2]
         if elem_centred_sphere[e]:
@@ -348,17 +451,16 @@ def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body
         effective[0] = wall_e_star[w, body_material[b]]
         effective[1] = elem_equal_radius[e]
         effective[2] = body_mass[b]
-        f_n, f_elastic = _pair_force(
-            overlap, normal, point, position[b], velocity[b], angular_velocity[b], point,
-            still, still, effective, wall_interaction[w, body_material[b]], history_floats[k],
-            dt, clip_attraction, force_i, torque_i, torque_wall, with_tangential, with_rolling)
-        for d in range(3):
-            force[b, d] += force_i[d]
-            torque[b, d] += torque_i[d]
-        stats[STAT_CONTACTS] += 1.0
-        ratio = overlap / elem_equal_radius[e]
-        if ratio > stats[STAT_MAX_OVERLAP_RATIO]:
-            stats[STAT_MAX_OVERLAP_RATIO] = ratio
-            stats[STAT_WORST_I] = b
-            stats[STAT_WORST_J] = -2.0 - w  # -2 - wall index: tells walls from bodies
-        stats[STAT_ELASTIC_ENERGY] += 0.4 * f_elastic * overlap  # 8/15 E* sqrt(R*) delta^(5/2)
+        queued[n_queued] = k
+        queue_contact(queue, n_queued, overlap, normal, point, position[b], velocity[b],
+                      angular_velocity[b], point, still, still, effective,
+                      wall_interaction[w, body_material[b]], history_floats[k])
+        n_queued += 1
+        if n_queued == BATCH:
+            _flush_walls(queue, queued, n_queued, candidates, angular_velocity,
+                         elem_equal_radius, history_floats, dt, clip_attraction, force,
+                         torque, stats, with_tangential, with_rolling)
+            n_queued = 0
+    _flush_walls(queue, queued, n_queued, candidates, angular_velocity, elem_equal_radius,
+                 history_floats, dt, clip_attraction, force, torque, stats, with_tangential,
+                 with_rolling)
