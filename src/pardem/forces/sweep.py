@@ -157,8 +157,9 @@ def _flush_pairs(queue, queued, n, pairs, angular_velocity, elem_equal_radius,
             history_floats[k, 1] = queue[Q_HY * BATCH + c]
             history_floats[k, 2] = queue[Q_HZ * BATCH + c]
         tix, tiy, tiz, tjx, tjy, tjz = contact_torques(
-            queue[Q_RIX * BATCH + c], queue[Q_RIY * BATCH + c], queue[Q_RIZ * BATCH + c], queue[Q_RJX * BATCH + c],
-            queue[Q_RJY * BATCH + c], queue[Q_RJZ * BATCH + c], fx, fy, fz,
+            queue[Q_RIX * BATCH + c], queue[Q_RIY * BATCH + c], queue[Q_RIZ * BATCH + c],
+            queue[Q_RJX * BATCH + c], queue[Q_RJY * BATCH + c], queue[Q_RJZ * BATCH + c],
+            fx, fy, fz,
             angular_velocity[bj, 0] - angular_velocity[bi, 0],
             angular_velocity[bj, 1] - angular_velocity[bi, 1],
             angular_velocity[bj, 2] - angular_velocity[bi, 2], queue[Q_MU_R * BATCH + c],
@@ -184,6 +185,35 @@ def _flush_pairs(queue, queued, n, pairs, angular_velocity, elem_equal_radius,
             stats[STAT_WORST_I] = bi
             stats[STAT_WORST_J] = bj
         stats[STAT_ELASTIC_ENERGY] += once * 0.4 * queue[Q_FN_ELASTIC * BATCH + c] * overlap
+
+
+@kernel(inline="always")
+def _centred_spheres_apart(position, elem_params, history_floats, history_ints, k, bi, ei,
+                           bj, ej):
+    """True when pair k, two spheres at their bodies' centres, is certainly apart by its
+    squared distance (contact.narrow.spheres_apart: no root); a pair that touched is
+    then marked apart, its tangential spring cleared."""
+    if not spheres_apart(position[bi], elem_params[ei, 0], position[bj],
+                         elem_params[ej, 0]):
+        return False
+    if history_ints[k, TOUCHING] != 0:
+        history_ints[k, TOUCHING] = 0
+        _clear_tangential(history_floats, k)
+    return True
+
+
+@kernel(inline="always")
+def _one_more_queued(queue, queued, n_queued, pairs, angular_velocity, elem_equal_radius,
+                     history_floats, dt, clip_attraction, force, torque, stats, n_owned,
+                     with_tangential, with_rolling):
+    """The queue's count after one more pair was queued: a full queue is flushed
+    (_flush_pairs) and starts again at 0."""
+    if n_queued + 1 < BATCH:
+        return n_queued + 1
+    _flush_pairs(queue, queued, BATCH, pairs, angular_velocity, elem_equal_radius,
+                 history_floats, dt, clip_attraction, force, torque, stats, n_owned,
+                 with_tangential, with_rolling)
+    return 0
 
 
 PAIR_SCRATCH_ROWS = 14
@@ -221,11 +251,8 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
         if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
             # two spheres at their bodies' centres: the exact contact in closed form, no
             # rotation, box test or Newton solve, and cheaper than the separation budget
-            if spheres_apart(position[bi], elem_params[ei, 0], position[bj],
-                             elem_params[ej, 0]):
-                if history_ints[k, TOUCHING] != 0:
-                    history_ints[k, TOUCHING] = 0
-                    _clear_tangential(history_floats, k)
+            if _centred_spheres_apart(position, elem_params, history_floats, history_ints,
+                                      k, bi, ei, bj, ej):
                 continue
             overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
                                      elem_params[ej, 0], normal, point)
@@ -295,12 +322,10 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                     position, velocity, angular_velocity, body_mass, body_material,
                     elem_equal_radius, pair_e_star, pair_interaction, history_floats,
                     effective)
-        n_queued += 1
-        if n_queued == BATCH:
-            _flush_pairs(queue, queued, n_queued, pairs, angular_velocity,
-                         elem_equal_radius, history_floats, dt, clip_attraction, force,
-                         torque, stats, n_owned, with_tangential, with_rolling)
-            n_queued = 0
+        n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity,
+                                    elem_equal_radius, history_floats, dt, clip_attraction,
+                                    force, torque, stats, n_owned, with_tangential,
+                                    with_rolling)
     _flush_pairs(queue, queued, n_queued, pairs, angular_velocity, elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, n_owned,
                  with_tangential, with_rolling)
@@ -334,11 +359,8 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
         if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
-            if spheres_apart(position[bi], elem_params[ei, 0], position[bj],
-                             elem_params[ej, 0]):
-                if history_ints[k, TOUCHING] != 0:
-                    history_ints[k, TOUCHING] = 0
-                    _clear_tangential(history_floats, k)
+            if _centred_spheres_apart(position, elem_params, history_floats, history_ints,
+                                      k, bi, ei, bj, ej):
                 continue
             overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
                                      elem_params[ej, 0], normal, point)
@@ -362,12 +384,10 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
                     position, velocity, angular_velocity, body_mass, body_material,
                     elem_equal_radius, pair_e_star, pair_interaction, history_floats,
                     effective)
-        n_queued += 1
-        if n_queued == BATCH:
-            _flush_pairs(queue, queued, n_queued, pairs, angular_velocity,
-                         elem_equal_radius, history_floats, dt, clip_attraction, force,
-                         torque, stats, n_owned, with_tangential, with_rolling)
-            n_queued = 0
+        n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity,
+                                    elem_equal_radius, history_floats, dt, clip_attraction,
+                                    force, torque, stats, n_owned, with_tangential,
+                                    with_rolling)
     _flush_pairs(queue, queued, n_queued, pairs, angular_velocity, elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, n_owned,
                  with_tangential, with_rolling)
