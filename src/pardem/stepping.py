@@ -235,10 +235,10 @@ def advance_general(max_steps, start, bodies, elements, pair_list, walls, settin
 def scratch_arrays() -> tuple[np.ndarray, ...]:
     """The step kernels' scratch arrays: the narrow-phase workspaces (work, system,
     morph), one pair's and one wall contact's poses and vectors, and the batched laws'
-    queue (forces.batch). Allocated by the
-    caller, once: a kernel runs without reference counting and cannot allocate, and an
-    allocating wrapper around it would be one more level of linked code to optimise
-    at every cold start (benchmarks/README.md, "Start-up")."""
+    queue (forces.batch). Allocated by the caller, once: a kernel runs without reference
+    counting and cannot allocate, and an allocating wrapper around it would be one more
+    level of linked code to optimise at every cold start (benchmarks/README.md,
+    "Start-up")."""
     return (np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
             np.zeros((max(PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS), 3)),
             np.zeros((WALL_SCRATCH_ROWS, 3)), np.zeros(QUEUE_ROWS * BATCH),

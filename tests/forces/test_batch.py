@@ -50,7 +50,7 @@ def test_a_batch_is_the_one_contact_kernel_bit_for_bit(with_tangential, one_at_a
     queue = np.zeros(QUEUE_ROWS * BATCH)
     for column, c in enumerate(contacts):
         queue_contact(queue, column, c["overlap"], c["normal"], c["point"], c["x_i"], c["v_i"],
-                      c["w_i"], c["x_j"], c["v_j"], c["w_j"], c["effective"],
+                      c["w_i"], c["x_j"], c["v_j"], c["w_j"], *c["effective"],
                       c["interaction"], c["history"])
     n = BATCH - 3  # a batch need not be full
     evaluate_queue(queue, n, 1e-5, True, with_tangential)

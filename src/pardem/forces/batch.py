@@ -14,9 +14,8 @@ The queue holds each contact's inputs (overlap, normal, v_rel, tangential histor
 `evaluate_queue` its outputs. The arithmetic is contact_law's, whatever the batch, so
 forces are the same bit for bit as one contact at a time (forces.pair._pair_force).
 """
-from pardem.forces.pair import (EFF_E_STAR, EFF_M_STAR, EFF_R_STAR, INT_C_N, INT_C_T,
-                                INT_MU_R, INT_MU_S, INT_SLIP_RATIO, contact_law,
-                                relative_velocity)
+from pardem.forces.pair import (INT_C_N, INT_C_T, INT_MU_R, INT_MU_S, INT_SLIP_RATIO,
+                                contact_law, contact_torques, relative_velocity)
 from pardem.jit import kernel
 
 # Contacts per batch: the queue's 31 rows of BATCH float64 stay in a 32 KB L1 cache.
@@ -38,9 +37,9 @@ QUEUE_ROWS = 29
 
 @kernel(inline="always")
 def queue_contact(queue, column, overlap, normal, point, x_i, v_i, w_i, x_j, v_j, w_j,
-                  effective, interaction, history):
+                  e_star, r_star, m_star, interaction, history):
     """Queue one touching contact as `column`: its inputs, as _pair_force takes them
-    (effective [E*, R*, m*], interaction [C_n, C_t, mu_s, mu_r, s], history its row)."""
+    (its effective E*, R*, m*; interaction [C_n, C_t, mu_s, mu_r, s]; history its row)."""
     rix, riy, riz, rjx, rjy, rjz, vx, vy, vz = relative_velocity(point, x_i, v_i, w_i,
                                                                  x_j, v_j, w_j)
     queue[Q_DELTA * BATCH + column] = overlap
@@ -53,9 +52,9 @@ def queue_contact(queue, column, overlap, normal, point, x_i, v_i, w_i, x_j, v_j
     queue[Q_HX * BATCH + column] = history[0]
     queue[Q_HY * BATCH + column] = history[1]
     queue[Q_HZ * BATCH + column] = history[2]
-    queue[Q_E_STAR * BATCH + column] = effective[EFF_E_STAR]
-    queue[Q_R_STAR * BATCH + column] = effective[EFF_R_STAR]
-    queue[Q_M_STAR * BATCH + column] = effective[EFF_M_STAR]
+    queue[Q_E_STAR * BATCH + column] = e_star
+    queue[Q_R_STAR * BATCH + column] = r_star
+    queue[Q_M_STAR * BATCH + column] = m_star
     queue[Q_C_N * BATCH + column] = interaction[INT_C_N]
     queue[Q_C_T * BATCH + column] = interaction[INT_C_T]
     queue[Q_MU_S * BATCH + column] = interaction[INT_MU_S]
@@ -73,11 +72,14 @@ def queue_contact(queue, column, overlap, normal, point, x_i, v_i, w_i, x_j, v_j
 def _evaluate(queue, n, dt, clip_attraction, with_tangential):
     for c in range(n):
         f_n, f_n_elastic, fx, fy, fz, h_x, h_y, h_z = contact_law(
-            queue[Q_DELTA * BATCH + c], queue[Q_NX * BATCH + c], queue[Q_NY * BATCH + c], queue[Q_NZ * BATCH + c],
-            queue[Q_VX * BATCH + c], queue[Q_VY * BATCH + c], queue[Q_VZ * BATCH + c], queue[Q_HX * BATCH + c],
-            queue[Q_HY * BATCH + c], queue[Q_HZ * BATCH + c], queue[Q_E_STAR * BATCH + c], queue[Q_R_STAR * BATCH + c],
-            queue[Q_M_STAR * BATCH + c], queue[Q_C_N * BATCH + c], queue[Q_C_T * BATCH + c], queue[Q_MU_S * BATCH + c],
-            queue[Q_SLIP_RATIO * BATCH + c], dt, clip_attraction, with_tangential)
+            queue[Q_DELTA * BATCH + c],
+            queue[Q_NX * BATCH + c], queue[Q_NY * BATCH + c], queue[Q_NZ * BATCH + c],
+            queue[Q_VX * BATCH + c], queue[Q_VY * BATCH + c], queue[Q_VZ * BATCH + c],
+            queue[Q_HX * BATCH + c], queue[Q_HY * BATCH + c], queue[Q_HZ * BATCH + c],
+            queue[Q_E_STAR * BATCH + c], queue[Q_R_STAR * BATCH + c],
+            queue[Q_M_STAR * BATCH + c], queue[Q_C_N * BATCH + c], queue[Q_C_T * BATCH + c],
+            queue[Q_MU_S * BATCH + c], queue[Q_SLIP_RATIO * BATCH + c], dt,
+            clip_attraction, with_tangential)
         queue[Q_FN * BATCH + c] = f_n
         queue[Q_FN_ELASTIC * BATCH + c] = f_n_elastic
         queue[Q_FX * BATCH + c] = fx
@@ -97,3 +99,23 @@ def evaluate_queue(queue, n, dt, clip_attraction, with_tangential):
         _evaluate(queue, n, dt, clip_attraction, True)
     else:
         _evaluate(queue, n, dt, clip_attraction, False)
+
+
+@kernel(inline="always")
+def queued_result(queue, c, history, omega_x, omega_y, omega_z, with_tangential,
+                  with_rolling):
+    """Queued contact c after evaluate_queue: its new tangential history written back
+    into `history` (its row; only with the tangential law) and (F, T_i, T_j) as nine
+    scalars: the force on j and the torques about the two centres of mass
+    (forces.pair.contact_torques; omega = w_j - w_i for the rolling law)."""
+    fx, fy, fz = queue[Q_FX * BATCH + c], queue[Q_FY * BATCH + c], queue[Q_FZ * BATCH + c]
+    if with_tangential:
+        history[0] = queue[Q_HX * BATCH + c]
+        history[1] = queue[Q_HY * BATCH + c]
+        history[2] = queue[Q_HZ * BATCH + c]
+    tix, tiy, tiz, tjx, tjy, tjz = contact_torques(
+        queue[Q_RIX * BATCH + c], queue[Q_RIY * BATCH + c], queue[Q_RIZ * BATCH + c],
+        queue[Q_RJX * BATCH + c], queue[Q_RJY * BATCH + c], queue[Q_RJZ * BATCH + c],
+        fx, fy, fz, omega_x, omega_y, omega_z, queue[Q_MU_R * BATCH + c],
+        queue[Q_R_STAR * BATCH + c], queue[Q_FN * BATCH + c], with_rolling)
+    return fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz

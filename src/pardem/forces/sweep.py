@@ -31,10 +31,8 @@ from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WOR
                                    sphere_contact, spheres_apart, to_own_frame)
 from pardem.contact.obb import NO_AXIS, direction_gap, origin_line_gap, rounded_separating_axis
 from pardem.contact.walls import element_wall_contact, sphere_wall_contact
-from pardem.forces.batch import (BATCH, Q_DELTA, Q_FN, Q_FN_ELASTIC, Q_FX, Q_FY, Q_FZ,
-                                 Q_HX, Q_HY, Q_HZ, Q_MU_R, Q_R_STAR, Q_RIX, Q_RIY, Q_RIZ,
-                                 Q_RJX, Q_RJY, Q_RJZ, evaluate_queue, queue_contact)
-from pardem.forces.pair import contact_torques
+from pardem.forces.batch import (BATCH, Q_DELTA, Q_FN_ELASTIC, evaluate_queue,
+                                 queue_contact, queued_result)
 from pardem.jit import kernel
 from pardem.shapes.kernels import support_point
 
@@ -121,20 +119,18 @@ def _still_apart(history_floats, k, velocity, angular_velocity, bi, bj, reach_i,
 @kernel(inline="always")
 def _queue_pair(queue, queued, n, k, bi, ei, bj, ej, overlap, normal, point, position,
                 velocity, angular_velocity, body_mass, body_material, elem_equal_radius,
-                pair_e_star, pair_interaction, history_floats, effective):
+                pair_e_star, pair_interaction, history_floats):
     """Queue touching element pair k (row k of the history) as column n for the batched
-    laws (forces.batch): effective parameters [E*, R*, m*] of its materials, elements and
-    bodies, its materials' interaction parameters."""
+    laws (forces.batch): E* of its materials, R* of its elements, m* of its bodies, its
+    materials' interaction parameters."""
     r_i = elem_equal_radius[ei]
     r_j = elem_equal_radius[ej]
-    effective[0] = pair_e_star[body_material[bi], body_material[bj]]
-    effective[1] = r_i * r_j / (r_i + r_j)
-    effective[2] = body_mass[bi] * body_mass[bj] / (body_mass[bi] + body_mass[bj])
     queued[n] = k
     queue_contact(queue, n, overlap, normal, point, position[bi], velocity[bi],
                   angular_velocity[bi], position[bj], velocity[bj], angular_velocity[bj],
-                  effective, pair_interaction[body_material[bi], body_material[bj]],
-                  history_floats[k])
+                  pair_e_star[body_material[bi], body_material[bj]], r_i * r_j / (r_i + r_j),
+                  body_mass[bi] * body_mass[bj] / (body_mass[bi] + body_mass[bj]),
+                  pair_interaction[body_material[bi], body_material[bj]], history_floats[k])
 
 
 @kernel
@@ -150,20 +146,11 @@ def _flush_pairs(queue, queued, n, pairs, angular_velocity, elem_equal_radius,
     for c in range(n):
         k = queued[c]
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
-        fx, fy, fz = queue[Q_FX * BATCH + c], queue[Q_FY * BATCH + c], queue[Q_FZ * BATCH + c]
-        f_n = queue[Q_FN * BATCH + c]
-        if with_tangential:
-            history_floats[k, 0] = queue[Q_HX * BATCH + c]
-            history_floats[k, 1] = queue[Q_HY * BATCH + c]
-            history_floats[k, 2] = queue[Q_HZ * BATCH + c]
-        tix, tiy, tiz, tjx, tjy, tjz = contact_torques(
-            queue[Q_RIX * BATCH + c], queue[Q_RIY * BATCH + c], queue[Q_RIZ * BATCH + c],
-            queue[Q_RJX * BATCH + c], queue[Q_RJY * BATCH + c], queue[Q_RJZ * BATCH + c],
-            fx, fy, fz,
-            angular_velocity[bj, 0] - angular_velocity[bi, 0],
+        fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = queued_result(
+            queue, c, history_floats[k], angular_velocity[bj, 0] - angular_velocity[bi, 0],
             angular_velocity[bj, 1] - angular_velocity[bi, 1],
-            angular_velocity[bj, 2] - angular_velocity[bi, 2], queue[Q_MU_R * BATCH + c],
-            queue[Q_R_STAR * BATCH + c], f_n, with_rolling)
+            angular_velocity[bj, 2] - angular_velocity[bi, 2], with_tangential,
+            with_rolling)
         force[bi, 0] += -fx
         force[bi, 1] += -fy
         force[bi, 2] += -fz
@@ -216,7 +203,7 @@ def _one_more_queued(queue, queued, n_queued, pairs, angular_velocity, elem_equa
     return 0
 
 
-PAIR_SCRATCH_ROWS = 14
+PAIR_SCRATCH_ROWS = 13
 
 
 @kernel
@@ -242,8 +229,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     midway = scratch[9]
     normal = scratch[10]
     point = scratch[11]
-    effective = scratch[12]
-    own = scratch[13]
+    own = scratch[12]
     n_queued = 0
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
@@ -320,8 +306,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
         history_ints[k, TOUCHING] = 1
         _queue_pair(queue, queued, n_queued, k, bi, ei, bj, ej, overlap, normal, point,
                     position, velocity, angular_velocity, body_mass, body_material,
-                    elem_equal_radius, pair_e_star, pair_interaction, history_floats,
-                    effective)
+                    elem_equal_radius, pair_e_star, pair_interaction, history_floats)
         n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity,
                                     elem_equal_radius, history_floats, dt, clip_attraction,
                                     force, torque, stats, n_owned, with_tangential,
@@ -331,7 +316,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                  with_tangential, with_rolling)
 
 
-SPHERE_SCRATCH_ROWS = 8
+SPHERE_SCRATCH_ROWS = 7
 
 
 @kernel
@@ -353,7 +338,6 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
     origin_j = scratch[4]
     normal = scratch[5]
     point = scratch[6]
-    effective = scratch[7]
     n_queued = 0
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
@@ -382,8 +366,7 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
         history_ints[k, TOUCHING] = 1
         _queue_pair(queue, queued, n_queued, k, bi, ei, bj, ej, overlap, normal, point,
                     position, velocity, angular_velocity, body_mass, body_material,
-                    elem_equal_radius, pair_e_star, pair_interaction, history_floats,
-                    effective)
+                    elem_equal_radius, pair_e_star, pair_interaction, history_floats)
         n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity,
                                     elem_equal_radius, history_floats, dt, clip_attraction,
                                     force, torque, stats, n_owned, with_tangential,
@@ -393,7 +376,7 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
                  with_tangential, with_rolling)
 
 
-WALL_SCRATCH_ROWS = 9
+WALL_SCRATCH_ROWS = 8
 
 
 @kernel
@@ -406,17 +389,11 @@ def _flush_walls(queue, queued, n, candidates, angular_velocity, elem_equal_radi
     for c in range(n):
         k = queued[c]
         b, e, w = candidates[k, 0], candidates[k, 1], candidates[k, 2]
-        fx, fy, fz = queue[Q_FX * BATCH + c], queue[Q_FY * BATCH + c], queue[Q_FZ * BATCH + c]
-        if with_tangential:
-            history_floats[k, 0] = queue[Q_HX * BATCH + c]
-            history_floats[k, 1] = queue[Q_HY * BATCH + c]
-            history_floats[k, 2] = queue[Q_HZ * BATCH + c]
-        tix, tiy, tiz, tjx, tjy, tjz = contact_torques(
-            queue[Q_RIX * BATCH + c], queue[Q_RIY * BATCH + c], queue[Q_RIZ * BATCH + c],
-            queue[Q_RJX * BATCH + c], queue[Q_RJY * BATCH + c], queue[Q_RJZ * BATCH + c],
-            fx, fy, fz, 0.0 - angular_velocity[b, 0], 0.0 - angular_velocity[b, 1],
-            0.0 - angular_velocity[b, 2], queue[Q_MU_R * BATCH + c],
-            queue[Q_R_STAR * BATCH + c], queue[Q_FN * BATCH + c], with_rolling)
+        # the wall's angular velocity is zero: omega = 0 - w_b, as _pair_force takes it
+        fx, fy, fz, tix, tiy, tiz, _, _, _ = queued_result(
+            queue, c, history_floats[k], 0.0 - angular_velocity[b, 0],
+            0.0 - angular_velocity[b, 1], 0.0 - angular_velocity[b, 2], with_tangential,
+            with_rolling)
         force[b, 0] += -fx
         force[b, 1] += -fy
         force[b, 2] += -fz
@@ -449,8 +426,7 @@ def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body
     own_buf = scratch[4]
     normal = scratch[5]
     point = scratch[6]
-    effective = scratch[7]
-    still = scratch[8]  # the wall's (zero) velocity and angular velocity
+    still = scratch[7]  # the wall's (zero) velocity and angular velocity
     n_queued = 0
     for k in range(candidates.shape[0]):
         b, e, w = candidates[k, 0], candidates[k, 1], candidates[k, 2]
@@ -468,12 +444,10 @@ def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body
             continue
         history_ints[k, TOUCHING] = 1
         # A rigid, immovable flat wall: R* = R_i, m* = m_i (physics.md).
-        effective[0] = wall_e_star[w, body_material[b]]
-        effective[1] = elem_equal_radius[e]
-        effective[2] = body_mass[b]
         queued[n_queued] = k
         queue_contact(queue, n_queued, overlap, normal, point, position[b], velocity[b],
-                      angular_velocity[b], point, still, still, effective,
+                      angular_velocity[b], point, still, still,
+                      wall_e_star[w, body_material[b]], elem_equal_radius[e], body_mass[b],
                       wall_interaction[w, body_material[b]], history_floats[k])
         n_queued += 1
         if n_queued == BATCH:
