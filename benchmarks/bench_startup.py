@@ -7,8 +7,10 @@ pardem, e.g. a `git worktree` of an older commit, timed in the same run) it runs
 `python -m pardem check --compile SCENE` (build the scene on one rank and take one step,
 so every kernel the run needs is compiled) in a fresh process, first with an empty
 NUMBA_CACHE_DIR (cold: compile included), then again on the filled cache (warm), and
-prints the median wall time of each over the repeats. The default scenes are pardem's
-embedded default (superquadrics) and the sphere pour of runs/bench.
+prints the median wall time of each over the repeats, and the kernels the cold start
+compiled more than once (pardem.jit.cached_signatures: each extra signature is a whole
+extra compile). The default scenes are pardem's embedded default (superquadrics) and the
+sphere pour of runs/bench.
 """
 from __future__ import annotations
 
@@ -20,6 +22,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from pardem.jit import cached_signatures
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_SCENES = (ROOT / "src/pardem/data/default.toml", ROOT / "runs/bench/pour_sphere.toml")
@@ -41,8 +45,8 @@ def main() -> None:
                         help="another pardem checkout to time in the same run")
     args = parser.parse_args()
     trees = [ROOT] + [t.resolve() for t in args.tree]
-    print("| scene | tree | cold (compile included), median | warm, median |")
-    print("| --- | --- | --- | --- |")
+    print("| scene | tree | cold (compile included), median | warm, median | compiled twice |")
+    print("| --- | --- | --- | --- | --- |")
     for scene in args.scenes:
         for tree in trees:
             cold, warm = [], []
@@ -50,8 +54,11 @@ def main() -> None:
                 with tempfile.TemporaryDirectory() as cache:
                     cold.append(timed_check(tree, scene.resolve(), cache))
                     warm.append(timed_check(tree, scene.resolve(), cache))
+                    twice = [f"{name.split('-')[0]} x{len(sigs)}"
+                             for name, sigs in cached_signatures(cache).items() if len(sigs) > 1]
             print(f"| {scene.name} | {tree} | {statistics.median(cold):.1f} s | "
-                  f"{statistics.median(warm):.2f} s |", flush=True)
+                  f"{statistics.median(warm):.2f} s | {', '.join(twice) or 'none'} |",
+                  flush=True)
 
 
 if __name__ == "__main__":

@@ -96,10 +96,12 @@ def test_a_scene_of_spheres_compiles_no_newton_solver(tmp_path):
     """With an empty Numba cache, building and stepping a scene of spheres caches its own
     kernels and nothing of the Newton solver, the surface-point iteration or the general
     pair sweep: it never compiles them (stepping.select_advance; benchmarks/README.md,
-    "Start-up")."""
+    "Start-up"). Each kernel it does compile, it compiles once."""
     import os
     import subprocess
     import sys
+
+    from pardem.jit import cached_signatures
 
     scene = tmp_path / "spheres.toml"
     scene.write_text(SPHERES)
@@ -113,3 +115,8 @@ def test_a_scene_of_spheres_compiles_no_newton_solver(tmp_path):
     for never in ("newton", "solve_element_pair", "surface_distance", "contact_from_midway",
                   "advance_general", "sweep._pair_sweep-"):
         assert not [name for name in cached if never in name], never
+    # every kernel compiled once: no constant argument typed as a literal of its own
+    # (the queue flushes, the rotor's turns and a read-only quaternion each compiled 2 - 4
+    # times before)
+    twice = {name: sigs for name, sigs in cached_signatures(cache).items() if len(sigs) > 1}
+    assert not twice

@@ -54,8 +54,9 @@ def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_qua
     for d in range(3):
         origin_gap[d] = origin_j[d] - origin_i[d]
     # provably more than the gap apart along an axis of the (rounded) boxes: no solve
+    # (no cached axis, passed as a runtime int64: the sweep's compiled screen serves)
     axis, _ = rounded_separating_axis(elem_params[ei], rot_i, elem_params[ej], rot_j,
-                                      origin_gap, NO_AXIS, gap, point)
+                                      origin_gap, np.int64(NO_AXIS), gap, point)
     if axis != NO_AXIS:
         return False
     overlap, status, _, _ = solve_element_pair(

@@ -19,6 +19,9 @@ Numba exposes the switch as the target option `_nrt`; a Numba without it gets pl
 """
 from __future__ import annotations
 
+import pickle
+from pathlib import Path
+
 from numba import njit
 from numba.core.options import DefaultOptions
 
@@ -31,3 +34,20 @@ def kernel(func=None, *, inline: str = "never"):
     if func is None:
         return njit(**options)
     return njit(**options)(func)
+
+
+def cached_signatures(cache_dir: str | Path) -> dict[str, list[str]]:
+    """The argument-type signatures of every kernel in a Numba cache folder (its `.nbi`
+    index files: a pickled Numba version, then (source stamp, {(signature, target,
+    bytecode hashes): data file})), keyed by the index file's name
+    (`module.function-line.pyXY.nbi`). A kernel that a scene compiles under two
+    signatures shows two: an integer constant passed to a kernel call is a
+    `Literal[int]` type of its own, so it compiles the callee once more
+    (benchmarks/README.md, "Start-up")."""
+    found = {}
+    for index in sorted(Path(cache_dir).rglob("*.nbi")):
+        with open(index, "rb") as f:
+            pickle.load(f)  # Numba's version
+            _, overloads = pickle.loads(f.read())
+        found[index.name] = sorted(str(key[0]) for key in overloads)
+    return found

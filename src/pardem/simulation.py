@@ -77,7 +77,7 @@ class PrincipalElementTable:
             conj = q_a * np.array([1.0, -1.0, -1.0, -1.0])
             rotation = quaternion_to_matrix(q_a)
             offset[e] = rotation.T @ table.elem_offset[e]
-            quat_multiply(conj, np.ascontiguousarray(table.elem_quat[e]), quat[e])
+            quat_multiply(conj, np.array(table.elem_quat[e]), quat[e])  # writeable: one type
             rot[e] = quaternion_to_matrix(quat[e])
         # Writeable copies: Numba types a read-only array apart, and the narrow phase also
         # takes its own (writeable) morph shapes, so read-only parameters would compile
@@ -293,7 +293,7 @@ class Simulation:
         fixed_principal = np.zeros((n_explicit, 4))
         for row, p in enumerate(scene.particles):
             quat_multiply(np.asarray(p.orientation, dtype=np.float64),
-                          np.ascontiguousarray(self.table.shape_principal_quat[shapes[row]]),
+                          np.array(self.table.shape_principal_quat[shapes[row]]),
                           fixed_principal[row])
         requests = []
         for ins in scene.insertions:

@@ -63,12 +63,12 @@ def rotate_free(q, angular_momentum, inv_inertia, dt):
     length dt at fixed world angular momentum (splitting of Miller et al. 2002)."""
     l0, l1, l2 = quat_rotate_inverse_xyz(q, angular_momentum[0], angular_momentum[1],
                                          angular_momentum[2])
-    half = 0.5 * dt
-    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 2, half)
-    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 1, half)
-    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 0, dt)
-    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 1, half)
-    l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, 2, half)
+    # the palindrome of turns 2, 1, 0, 1, 2 as a loop: a literal axis per call would
+    # compile the turn once per axis
+    for turn in range(5):
+        axis = abs(2 - turn)
+        l0, l1, l2 = _turn_about_principal_axis(q, l0, l1, l2, inv_inertia, axis,
+                                                dt if axis == 0 else 0.5 * dt)
     quat_renormalize(q)
 
 

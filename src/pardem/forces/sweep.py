@@ -197,7 +197,7 @@ def _one_more_queued(queue, queued, n_queued, pairs, angular_velocity, elem_equa
     (_flush_pairs) and starts again at 0."""
     if n_queued + 1 < BATCH:
         return n_queued + 1
-    _flush_pairs(queue, queued, BATCH, pairs, angular_velocity, elem_equal_radius,
+    _flush_pairs(queue, queued, n_queued + 1, pairs, angular_velocity, elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, n_owned,
                  with_tangential, with_rolling)
     return 0
@@ -230,7 +230,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     normal = scratch[10]
     point = scratch[11]
     own = scratch[12]
-    n_queued = 0
+    n_queued = np.int64(0)  # not the literal 0: a callee typed on it compiles twice
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
@@ -338,7 +338,7 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
     origin_j = scratch[4]
     normal = scratch[5]
     point = scratch[6]
-    n_queued = 0
+    n_queued = np.int64(0)  # not the literal 0: a callee typed on it compiles twice
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
@@ -427,7 +427,7 @@ def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body
     normal = scratch[5]
     point = scratch[6]
     still = scratch[7]  # the wall's (zero) velocity and angular velocity
-    n_queued = 0
+    n_queued = np.int64(0)  # not the literal 0: a callee typed on it compiles twice
     for k in range(candidates.shape[0]):
         b, e, w = candidates[k, 0], candidates[k, 1], candidates[k, 2]
         if elem_centred_sphere[e]:
