@@ -1,35 +1,50 @@
 #!/usr/bin/env bash
-# Side by side with LIGGGHTS 3.8 (Debian's `liggghts`): the seed's sphere bed, 1500
-# spheres d = 5 mm, Table 1 material, 60 mm box, dt = 1e-5 s, Hertz with tangential
-# history, STEPS steps (default 100,000), on 1 and 2 ranks, one run after the other on
-# this machine. Prints the wall time of each and the throughput ratio pardem / LIGGGHTS.
+# Side by side with LIGGGHTS 3.8: the seed's bed, 1500 grains of equal-volume diameter
+# 5 mm, Table 1 material, 60 mm box, dt = 1e-5 s, Hertz with tangential history, STEPS
+# steps (default 100,000), on 1 and 2 ranks, one run after the other on this machine.
+# Prints the wall time of each and the throughput ratio pardem / LIGGGHTS.
 #
-#   bash benchmarks/liggghts_side_by_side.sh [STEPS]
+#   bash benchmarks/liggghts_side_by_side.sh [STEPS] [sphere|superquadric]
 #
-# The LIGGGHTS deck is ../shared/bench/in.pack_sphere (unchanged); pardem runs
-# runs/bench/pour_sphere.toml with the same N, dt, material, box and step count.
+# sphere (the default): Debian's `liggghts` (apt-get install liggghts) runs
+# ../shared/bench/in.pack_sphere; pardem runs runs/bench/pour_sphere.toml.
+# superquadric: Debian's build has no superquadric atom style, so LIGGGHTS comes from a
+# source build (benchmarks/build_liggghts_superquadric.sh), named by PARDEM_LIGGGHTS
+# (default /opt/liggghts-sq/bin/lmp_sq); it runs ../shared/bench/in.pack_superquadric and
+# pardem runs runs/bench/pour_superquadric.toml (a = b, c = 1.5 a, n1 = n2 = 4).
+# Both decks are used unchanged; pardem's scene has the same N, dt, material, box and
+# step count.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 steps=${1:-100000}
-deck=${PARDEM_LIGGGHTS_DECK:-$here/../shared/bench/in.pack_sphere}
-command -v liggghts >/dev/null || { echo "needs Debian's liggghts: apt-get install liggghts" >&2; exit 2; }
+bed=${2:-sphere}
+case "$bed" in
+  sphere) liggghts=${PARDEM_LIGGGHTS:-liggghts}
+          hint="needs Debian's liggghts: apt-get install liggghts" ;;
+  superquadric) liggghts=${PARDEM_LIGGGHTS:-/opt/liggghts-sq/bin/lmp_sq}
+          hint="needs LIGGGHTS built with superquadrics: bash benchmarks/build_liggghts_superquadric.sh" ;;
+  *) echo "liggghts_side_by_side.sh: bed must be sphere or superquadric, got '$bed'" >&2; exit 2 ;;
+esac
+deck=${PARDEM_LIGGGHTS_DECK:-$here/../shared/bench/in.pack_$bed}
+command -v "$liggghts" >/dev/null || { echo "$liggghts: not found; $hint" >&2; exit 2; }
 [ -f "$deck" ] || { echo "$deck: file not found" >&2; exit 2; }
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-sed "s/^steps = 100000/steps = $steps/" "$here/runs/bench/pour_sphere.toml" > "$work/pour_sphere.toml"
-"$here/.venv/bin/python" -m pardem check --compile "$work/pour_sphere.toml" > /dev/null
+sed "s/^steps = 100000/steps = $steps/" "$here/runs/bench/pour_$bed.toml" > "$work/pour.toml"
+"$here/.venv/bin/python" -m pardem check --compile "$work/pour.toml" > /dev/null
 
 seconds() { local start end; start=$(date +%s.%N); "$@" > "$work/last.log" 2>&1; end=$(date +%s.%N)
   python3 -c "print($end - $start)"; }
 
+echo "bed: $bed, $steps steps; LIGGGHTS: $liggghts"
 printf '%-6s %14s %14s %10s\n' ranks "LIGGGHTS [s]" "pardem [s]" "ratio"
 for ranks in 1 2; do
-  (cd "$work" && t_l=$(seconds "$here/scripts/mpirun" -n "$ranks" liggghts -in "$deck" \
+  (cd "$work" && t_l=$(seconds "$here/scripts/mpirun" -n "$ranks" "$liggghts" -in "$deck" \
       -var px "$ranks" -var nrun "$steps" -var dfreq 1000000 -var ofreq 1000000) && echo "$t_l" > "$work/l$ranks")
   grep -q "Loop time" "$work/last.log" || { cat "$work/last.log" >&2; exit 1; }
   (cd "$work" && t_p=$(seconds "$here/scripts/mpirun" -n "$ranks" "$here/.venv/bin/python" -m pardem -q \
-      run "$work/pour_sphere.toml" --out "$work/p$ranks.h5") && echo "$t_p" > "$work/p$ranks")
+      run "$work/pour.toml" --out "$work/p$ranks.h5") && echo "$t_p" > "$work/p$ranks")
   l=$(cat "$work/l$ranks"); p=$(cat "$work/p$ranks")
   printf '%-6s %14.1f %14.1f %10.3f\n' "$ranks" "$l" "$p" "$(python3 -c "print($l / $p)")"
 done

@@ -48,6 +48,10 @@ MAX_OVERLAP_FRACTION = 0.3   # an overlap exceeds this x the smaller equal-volum
 ENERGY_GAIN_FRACTION = 0.05  # or mechanical energy rises by this x the peak kinetic energy
 CHECK_EVERY = 100            # steps between the NaN and energy checks
 
+# K ranks: a body is a ghost of the slabs within its bounding radius + the largest one +
+# the skin (what the pair test needs), times 1 + this, as the two tests round differently
+GHOST_REACH_SLACK = 1e-9
+
 
 @dataclass(frozen=True)
 class PrincipalElementTable:
@@ -145,7 +149,8 @@ class Simulation:
         everything = self._create_bodies()
         lo, hi = domain_extent(scene, self._axis, everything.position,
                                self.table.shape_bound_radius[everything.shape])
-        self.domain = Domain(comm, self._axis, lo, hi, self._halo, scene.file)
+        self.domain = Domain(comm, self._axis, lo, hi, self._halo, scene.file,
+                             self._ghost_reach)
         owned = self.domain.keep_owned(everything.arrays())
         self.bodies = Bodies.from_arrays(owned, len(owned["id"]))
         self._predict()
@@ -169,7 +174,8 @@ class Simulation:
         lo, hi = (bounds[0], bounds[-1]) if same_axis else domain_extent(
             scene, sim._axis, stored["position_at_build"],
             sim.table.shape_bound_radius[stored["shape"]])
-        sim.domain = Domain(comm, sim._axis, float(lo), float(hi), sim._halo, scene.file)
+        sim.domain = Domain(comm, sim._axis, float(lo), float(hi), sim._halo, scene.file,
+                            sim._ghost_reach)
         if same_axis and sim.domain.ranks == len(bounds) - 1:
             sim.domain.decomposition = SlabDecomposition(sim._axis, bounds)
         # Owners, ghosts and pairs as at the last build: from the positions then.
@@ -232,7 +238,9 @@ class Simulation:
         self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0,
                         "communication": 0.0}
         self._axis = "xyz".index(scene.simulation.decomposition_axis)
-        self._halo = 2.0 * float(self.table.shape_bound_radius.max()) + self.skin
+        largest_bound = float(self.table.shape_bound_radius.max())
+        self._halo = 2.0 * largest_bound + self.skin
+        self._ghost_reach = (largest_bound + self.skin) * (1.0 + GHOST_REACH_SLACK)
 
     # ------------------------------------------------------------------ set-up
 

@@ -68,3 +68,41 @@ def test_too_many_ranks_for_the_domain_is_bad_input_naming_the_usable_count():
     narrow = mixed_bed(2, (0.012, 0.015, 0.06), 0.05)
     with pytest.raises(InputError, match=r"simulation.decomposition_axis: .*at most 1 rank"):
         Simulation(parse_scene(narrow), comm=MPI.COMM_WORLD)
+
+
+def _element_pair_ids(sim) -> set[tuple[int, int, int, int]]:
+    """The listed element pairs as (id, element, id, element), lower id first."""
+    ids = sim.bodies.id
+    found = set()
+    for bi, ei, bj, ej in sim.pairs.tolist():
+        a, b = (int(ids[bi]), ei), (int(ids[bj]), ej)
+        found.add(min(a, b) + max(a, b))
+    return found
+
+
+@pytest.mark.mpi(min_size=2)
+def test_ghosts_are_the_bodies_within_the_pair_reach_of_another_slab():
+    """A body is a ghost of the slabs within its bounding radius + the largest one + the
+    skin: enough for every pair the one-rank run lists (the union over the ranks is its
+    list), and no ghost further out (the slab halo's reach, a whole largest bounding
+    diameter + the skin, sent 46 % more ghosts in the settled 1500-sphere bed)."""
+    from mpi4py import MPI
+
+    world = MPI.COMM_WORLD
+    scene = parse_scene(MIXED_BED)
+    reference = Simulation(scene, comm=MPI.COMM_SELF)
+    decomposed = Simulation(scene, comm=world)
+    for _ in range(4):
+        listed = set().union(*world.allgather(_element_pair_ids(decomposed)))
+        assert listed == _element_pair_ids(reference)
+        b = decomposed.bodies
+        bounds = decomposed.domain.slab_bounds
+        lo, hi = bounds[world.rank], bounds[world.rank + 1]
+        x = b.position[b.n_owned:, decomposed._axis]
+        outside = np.maximum(lo - x, x - hi)  # each ghost's distance to this slab
+        bound = decomposed.table.shape_bound_radius
+        reach = bound[b.shape[b.n_owned:]] + bound.max() + decomposed.skin
+        assert np.all(outside <= reach * (1 + 1e-9))
+        assert world.allreduce(len(x)) > 0
+        reference.step(1000)
+        decomposed.step(1000)

@@ -26,12 +26,19 @@ GHOST_REFRESH = ("position", "quaternion", "predicted_velocity",
 class Domain:
     """The slab layout of a run on `comm` (None or one rank: the serial case)."""
 
-    def __init__(self, comm, axis: int, lo: float, hi: float, halo: float, file: str):
+    def __init__(self, comm, axis: int, lo: float, hi: float, halo: float, file: str,
+                 ghost_reach: float | None = None):
+        """halo: the narrowest slab (the largest bounding diameter + the skin), so that
+        ghosts only come from the adjacent slabs. ghost_reach (default: halo): a body is
+        a ghost of every slab within its own bounding radius plus this; the largest
+        bounding radius + the skin is enough, since a pair is listed when its bounding
+        spheres come within the skin, and only at a rebuild, when ghosts are planned."""
         self.comm = comm if comm is not None and comm.size > 1 else None
         self.ranks = 1 if self.comm is None else self.comm.size
         self.rank = 0 if self.comm is None else self.comm.rank
         self.axis = axis
         self.halo = halo
+        self.ghost_reach = halo if ghost_reach is None else ghost_reach
         self.decomposition = SlabDecomposition.equal(axis, lo, hi, self.ranks)
         try:
             self.decomposition.check_width(halo)
@@ -109,7 +116,7 @@ class Domain:
             raise RunError(f"a body left the domain: {exc}") from None
         owned = moved.arrays
         self.plan = ghost_plan(self.comm, self.decomposition, owned["position"],
-                               bound_radius_of(owned), self.halo)
+                               bound_radius_of(owned), self.ghost_reach)
         with_ghosts = exchange_ghosts(self.plan, owned, GHOST_REFRESH)
         self.bytes_exchanged += moved.bytes_sent + self.plan.full_bytes_sent
         return with_ghosts, len(owned["id"]), moved.pair_history, moved.wall_history
