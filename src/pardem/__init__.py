@@ -5,8 +5,12 @@ particles with superquadric equation in DEM".
 """
 import hashlib
 import os
+import shutil
 import sys
+import time
 from pathlib import Path
+
+CACHE_KEEP_DAYS = 30  # another source's kernel cache unused this long is removed
 
 
 def _numba_cache_dir() -> str:
@@ -26,10 +30,27 @@ def _numba_cache_dir() -> str:
     return str(base / digest.hexdigest()[:16])
 
 
+def _prune_stale_caches(active: Path) -> None:
+    """Mark `active` as used now and remove its siblings (the caches of other versions of
+    the source, one folder each, about 5 MB) that no import has used for CACHE_KEEP_DAYS:
+    without it every update or edit left its folder behind for good."""
+    try:
+        active.mkdir(parents=True, exist_ok=True)
+        os.utime(active)
+        cutoff = time.time() - CACHE_KEEP_DAYS * 86400.0
+        for folder in active.parent.iterdir():
+            if folder != active and folder.is_dir() and folder.stat().st_mtime < cutoff:
+                shutil.rmtree(folder, ignore_errors=True)
+    except OSError:  # a read-only or shared cache: leave it as it is
+        pass
+
+
 # A user's own choice wins. Numba reads the setting when it is first imported: a script
 # that imported it before pardem would otherwise cache pardem's kernels beside their
 # sources, where Numba's own check misses a change to a called function in another file.
-os.environ.setdefault("NUMBA_CACHE_DIR", _numba_cache_dir())
+if "NUMBA_CACHE_DIR" not in os.environ:
+    os.environ["NUMBA_CACHE_DIR"] = _numba_cache_dir()
+    _prune_stale_caches(Path(os.environ["NUMBA_CACHE_DIR"]))
 if "numba" in sys.modules:
     from numba.core import config as _numba_config
 
