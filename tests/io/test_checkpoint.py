@@ -170,8 +170,9 @@ def test_a_one_rank_checkpoint_restarts_on_two_ranks(mpi_tmp_path):
         checkpoint, comm=world)
     assert restarted.domain.ranks == across_z.domain.ranks == world.size
     assert across_z.domain.axis == 2
-    for sim in (restarted, across_z):
-        assert world.allreduce(len(sim.bodies) - sim.bodies.n_owned) > 0
+    # across x the bed straddles the slab boundary (along z the equal slabs leave the
+    # settled bed in the lower one, beyond the ghost reach of the upper)
+    assert world.allreduce(len(restarted.bodies) - restarted.bodies.n_owned) > 0
     for sim in (reference, restarted, across_z):
         sim.step(SECOND_LEG)
     _assert_same_owned_state(restarted, reference)
