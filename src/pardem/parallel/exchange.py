@@ -299,15 +299,15 @@ class GhostPlan:
 
 
 def ghost_destinations(decomposition: SlabDecomposition, rank: int, coordinate: np.ndarray,
-                       bound_radius: np.ndarray, halo: float) -> tuple[np.ndarray, np.ndarray]:
+                       bound_radius: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """(rows, destination rank) of every body of `rank` whose bounding sphere comes
-    within `halo` of another slab: bounds[s] - halo - r <= x <= bounds[s+1] + halo + r.
+    within `reach` of another slab: bounds[s] - reach - r <= x <= bounds[s+1] + reach + r.
     The slabs that qualify are contiguous, so each body has a range [first, last]."""
     bounds = decomposition.bounds
-    reach = halo + np.asarray(bound_radius, dtype=np.float64)
+    extent = reach + np.asarray(bound_radius, dtype=np.float64)
     x = np.asarray(coordinate, dtype=np.float64)
-    first = np.searchsorted(bounds[1:], x - reach, side="left").astype(np.int64)
-    last = np.searchsorted(bounds[:-1], x + reach, side="right").astype(np.int64) - 1
+    first = np.searchsorted(bounds[1:], x - extent, side="left").astype(np.int64)
+    last = np.searchsorted(bounds[:-1], x + extent, side="right").astype(np.int64) - 1
     first = np.minimum(first, decomposition.ranks - 1)
     counts = np.maximum(last - first + 1, 0)
     rows = np.repeat(np.arange(x.size, dtype=np.int64), counts)
@@ -321,12 +321,13 @@ def ghost_destinations(decomposition: SlabDecomposition, rank: int, coordinate: 
 
 
 def ghost_plan(comm: MPI.Comm, decomposition: SlabDecomposition, position: np.ndarray,
-               bound_radius: np.ndarray, halo: float) -> GhostPlan:
-    """Plan the ghost layer from the owned bodies' positions (N, 3) and bounding radii."""
+               bound_radius: np.ndarray, reach: float) -> GhostPlan:
+    """Plan the ghost layer from the owned bodies' positions (N, 3) and bounding radii:
+    each body goes to the slabs within its bounding radius + `reach` (ghost_destinations)."""
     if decomposition.ranks != comm.size:
         raise ValueError(f"{decomposition.ranks} slabs for {comm.size} ranks")
     rows, dest = ghost_destinations(decomposition, comm.rank,
-                                    position[:, decomposition.axis], bound_radius, halo)
+                                    position[:, decomposition.axis], bound_radius, reach)
     send_counts = np.bincount(dest, minlength=comm.size).astype(np.int64)
     recv_counts = np.zeros_like(send_counts)
     comm.Alltoall(send_counts, recv_counts)
