@@ -76,12 +76,13 @@ class PrincipalElementTable:
         offset = np.empty((n_elem, 3))
         quat = np.empty((n_elem, 4))
         rot = np.empty((n_elem, 3, 3))
+        elem_quat = kernel_array(table.elem_quat)
         for e in range(n_elem):  # set-up only
             q_a = table.shape_principal_quat[shape_of_elem[e]]
             conj = q_a * np.array([1.0, -1.0, -1.0, -1.0])
             rotation = quaternion_to_matrix(q_a)
             offset[e] = rotation.T @ table.elem_offset[e]
-            quat_multiply(conj, np.array(table.elem_quat[e]), quat[e])  # writeable: one type
+            quat_multiply(conj, elem_quat[e], quat[e])
             rot[e] = quaternion_to_matrix(quat[e])
         # Writeable copies: Numba types a read-only array apart, and the narrow phase also
         # takes its own (writeable) morph shapes, so read-only parameters would compile
@@ -299,10 +300,10 @@ class Simulation:
         velocities = [p.velocity for p in scene.particles]
         spins = [p.angular_velocity for p in scene.particles]
         fixed_principal = np.zeros((n_explicit, 4))
+        principal_quat = kernel_array(self.table.shape_principal_quat)
         for row, p in enumerate(scene.particles):
             quat_multiply(np.asarray(p.orientation, dtype=np.float64),
-                          np.array(self.table.shape_principal_quat[shapes[row]]),
-                          fixed_principal[row])
+                          principal_quat[shapes[row]], fixed_principal[row])
         requests = []
         for ins in scene.insertions:
             s = shape_index[ins.shape]

@@ -28,9 +28,9 @@ trajectory is the same bit for bit however the steps are grouped into calls.
 import numpy as np
 
 from pardem.contact.broad import moved_beyond
-from pardem.forces.batch import BATCH, QUEUE_ROWS
 from pardem.contact.narrow import WORK_ROWS, all_spheres
 from pardem.dynamics.integrator import first_half, kick
+from pardem.forces.batch import BATCH, QUEUE_ROWS
 from pardem.forces.sweep import (PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS, STAT_FAILURES,
                                  STAT_MAX_OVERLAP_RATIO, WALL_SCRATCH_ROWS, _pair_sweep,
                                  _sphere_pair_sweep, _wall_sweep, reset_stats)

@@ -18,7 +18,8 @@ from pardem.forces.pair import (INT_C_N, INT_C_T, INT_MU_R, INT_MU_S, INT_SLIP_R
                                 contact_law, contact_torques, relative_velocity)
 from pardem.jit import kernel
 
-# Contacts per batch: the queue's 31 rows of BATCH float64 stay in a 32 KB L1 cache.
+# Contacts per batch: the queue's QUEUE_ROWS (29) rows of BATCH float64, 15 KB, stay in
+# the 32 KB L1 data cache.
 BATCH = 64
 
 # Rows of the float queue (QUEUE_ROWS, BATCH): inputs, ...

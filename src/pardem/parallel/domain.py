@@ -27,18 +27,18 @@ class Domain:
     """The slab layout of a run on `comm` (None or one rank: the serial case)."""
 
     def __init__(self, comm, axis: int, lo: float, hi: float, halo: float, file: str,
-                 ghost_reach: float | None = None):
+                 ghost_reach: float):
         """halo: the narrowest slab (the largest bounding diameter + the skin), so that
-        ghosts only come from the adjacent slabs. ghost_reach (default: halo): a body is
-        a ghost of every slab within its own bounding radius plus this; the largest
-        bounding radius + the skin is enough, since a pair is listed when its bounding
-        spheres come within the skin, and only at a rebuild, when ghosts are planned."""
+        ghosts only come from the adjacent slabs. ghost_reach: a body is a ghost of
+        every slab within its own bounding radius plus this; the largest bounding
+        radius + the skin is enough, since a pair is listed when its bounding spheres
+        come within the skin, and only at a rebuild, when ghosts are planned."""
         self.comm = comm if comm is not None and comm.size > 1 else None
         self.ranks = 1 if self.comm is None else self.comm.size
         self.rank = 0 if self.comm is None else self.comm.rank
         self.axis = axis
         self.halo = halo
-        self.ghost_reach = halo if ghost_reach is None else ghost_reach
+        self.ghost_reach = ghost_reach
         self.decomposition = SlabDecomposition.equal(axis, lo, hi, self.ranks)
         try:
             self.decomposition.check_width(halo)
