@@ -7,7 +7,8 @@ Starts every variant from the checkpoint bench_settled.py writes (settling it fi
 needed). The switches are the Simulation's kernel flags: the rolling law evaluated (with
 the scene's coefficient: 0 for the seed's material, so the physics is unchanged and the
 row is its pure cost), the separation budget off (an exact skip, so again the same
-physics) and every blockiness moved 1e-9 off its integer (the same shapes to 1e-9, but
+physics), the warm starts not extrapolated (the same solutions to the Newton tolerance;
+it pays in a bed in motion, --settle 15000) and every blockiness moved 1e-9 off its integer (the same shapes to 1e-9, but
 every power through pow instead of repeated squaring). Then the element-wall sweep's
 cost: a force evaluation with the bed's wall candidates against one with none (a scene
 without walls). Skipping the tangential law is not a row: without friction the settled bed
@@ -27,6 +28,7 @@ VARIANTS = (
     ("the scene's terms", {}),
     ("+ rolling law evaluated", {"with_rolling": True}),
     ("- separation budget", {"separation_budget": False}),
+    ("- extrapolated warm start", {"extrapolate_warm_start": False}),
     ("non-integer n (n + 1e-9)", {BLOCKINESS_NUDGE: 1e-9}),
 )
 

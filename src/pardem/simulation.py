@@ -225,6 +225,9 @@ class Simulation:
         self.gravity = np.asarray(scene.simulation.gravity, dtype=np.float64)
         # skip pairs proven apart (forces.sweep); exact up to the solver tolerance
         self.separation_budget = True
+        # start each warm solve from the midway point moved on by its last step's change
+        # (forces.sweep._warm_start): the same solution, in fewer Newton iterations
+        self.extrapolate_warm_start = True
         self.pair_history = ContactHistory.empty()
         self.wall_history = ContactHistory.empty()
         self._pair_stats = new_stats()
@@ -400,7 +403,7 @@ class Simulation:
                     e.elem_reach, e.elem_centred_sphere)
         pair_list = (self.pairs, self.pair_history.floats, self.pair_history.ints,
                      self.pair_e_star, self.pair_interaction, bool(self.separation_budget),
-                     self._pair_stats)
+                     self._pair_stats, bool(self.extrapolate_warm_start))
         walls = (self.wall_candidates, self.wall_history.floats, self.wall_history.ints,
                  self.wall_point, self.wall_normal, self.wall_e_star, self.wall_interaction,
                  self._wall_stats)

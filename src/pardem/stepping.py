@@ -80,7 +80,7 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     (elem_params, elem_offset, elem_rot, elem_equal_radius, elem_reach,
      elem_centred_sphere) = elements
     (pairs, pair_history_floats, pair_history_ints, pair_e_star, pair_interaction, use_gap,
-     pair_stats) = pair_list
+     pair_stats, extrapolate) = pair_list
     (wall_candidates, wall_history_floats, wall_history_ints, wall_point, wall_normal,
      wall_e_star, wall_interaction, wall_stats) = walls
     (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
@@ -107,7 +107,8 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
                     body_mass, body_material, elem_params, elem_offset, elem_rot,
                     elem_equal_radius, elem_reach, elem_centred_sphere, use_gap, pair_e_star,
                     pair_interaction,
-                    pair_history_floats, pair_history_ints, tolerance, max_iterations,
+                    pair_history_floats, pair_history_ints, extrapolate, tolerance,
+                    max_iterations,
                     morph_steps, distance_min_blockiness, dt, clip_attraction, force,
                     torque, pair_stats, n_owned, with_tangential, with_rolling, work,
                     system, morph, pair_scratch, queue, queued)
@@ -204,7 +205,7 @@ def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settin
         elements  (params, offset, rot, equal_radius, reach, centred_sphere) of the
                    principal element table
         pair_list (pairs, history floats, history ints, e_star, interaction, use_gap,
-                   stats)
+                   stats, extrapolate)
         walls     (candidates, history floats, history ints, point, normal, e_star,
                    interaction, stats)
         settings  (tolerance, max_iterations, morph_steps, distance_min_blockiness,

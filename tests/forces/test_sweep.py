@@ -106,3 +106,80 @@ def test_a_sphere_scene_takes_the_closed_form_kernels_with_the_general_kernels_r
     np.testing.assert_array_equal(sim.bodies.force, general.bodies.force)
     np.testing.assert_array_equal(sim.pair_history.floats[:, TANGENTIAL],
                                   general.pair_history.floats[:, TANGENTIAL])
+
+
+def _settled(steps=4000):
+    sim = Simulation(parse_scene(SETTLING))
+    sim.step(steps)
+    return sim
+
+
+def test_an_extrapolated_warm_start_converges_to_the_same_contacts():
+    """From one state and history, a force evaluation whose warm starts are moved on by
+    their last step's change gives the forces of one that starts at the stored points
+    (converged there), to the Newton tolerance."""
+    from pardem.contact.history import WARM_VALID, WARM_WITH_RATE
+    sim = _settled()
+    floats = sim.pair_history.floats.copy()
+    ints = sim.pair_history.ints.copy()
+    wall_floats = sim.wall_history.floats.copy()
+    with_rate = ints[:, WARM_VALID] == WARM_WITH_RATE
+    assert with_rate.sum() > 10 and np.any(floats[with_rate, 8:11] != 0.0)
+    results = []
+    for extrapolate in (False, True):
+        sim.pair_history.floats[:] = floats
+        sim.pair_history.ints[:] = ints
+        sim.wall_history.floats[:] = wall_floats
+        sim.extrapolate_warm_start = extrapolate
+        sim._compute_forces()
+        results.append((sim.bodies.force.copy(), sim.bodies.torque.copy(), sim.stats.contacts,
+                        sim.stats.iterations))
+    (force, torque, contacts, iterations), (force_x, torque_x, contacts_x, iterations_x) = results
+    # the stored points are converged (but for a few predicted exits), the moved ones not
+    assert iterations < iterations_x
+    assert contacts_x == contacts > 10
+    # both converged to the default tolerance (1e-10, scaled residual): here the forces
+    # agree to ~1e-10 of the largest; the bound leaves a factor 1000
+    np.testing.assert_allclose(force_x, force, rtol=0, atol=1e-7 * np.abs(force).max())
+    np.testing.assert_allclose(torque_x, torque, rtol=0, atol=1e-7 * np.abs(torque).max())
+
+
+def test_the_warm_start_rate_is_the_last_steps_change_and_saves_iterations():
+    """After a step, a pair marked WARM_WITH_RATE holds midway(now) - midway(before) and
+    the same for lambda, and its previous row was that step's start (WARM_FRESH or
+    WARM_WITH_RATE); pairs not solved lose the mark. In a bed in motion the extrapolated
+    starts take fewer Newton iterations than the stored points."""
+    from pardem.contact.history import LAMBDA, WARM_FRESH, WARM_POINT, WARM_VALID, WARM_WITH_RATE
+    sim = _settled(2500)
+    checked = 0
+    for _ in range(30):
+        before_floats = sim.pair_history.floats.copy()
+        before_ints = sim.pair_history.ints.copy()
+        rebuilds = sim.stats.rebuilds
+        sim.step(1)
+        if sim.stats.rebuilds != rebuilds:
+            continue  # rows moved to new indices
+        valid = sim.pair_history.ints[:, WARM_VALID]
+        rated = valid == WARM_WITH_RATE
+        assert np.all(before_ints[rated, WARM_VALID] >= WARM_FRESH)
+        now = sim.pair_history.floats
+        np.testing.assert_array_equal(now[rated, 8:11], now[rated, 3:6] - before_floats[rated, 3:6])
+        np.testing.assert_array_equal(now[rated, 11], now[rated, LAMBDA] - before_floats[rated, LAMBDA])
+        checked += rated.sum()
+    assert checked > 100
+    # a pair skipped on its separation budget keeps its point but not the mark
+    from pardem.contact.history import GAP
+    rows = np.flatnonzero(sim.pair_history.ints[:, WARM_VALID] == WARM_WITH_RATE)[:5]
+    sim.pair_history.floats[rows, GAP] = 1.0  # a metre of budget: certainly skipped
+    sim._compute_forces()
+    assert np.all(sim.pair_history.ints[rows, WARM_VALID] == WARM_POINT)
+    iterations = {}
+    for extrapolate in (False, True):
+        run = _settled(2500)
+        run.extrapolate_warm_start = extrapolate
+        total = 0
+        for _ in range(200):
+            run.step(1)
+            total += run.stats.iterations
+        iterations[extrapolate] = total
+    assert iterations[True] < 0.8 * iterations[False]

@@ -14,9 +14,13 @@ Float columns (P, N_FLOAT):
     7    GAP          separation budget: a proven lower bound of the pair's distance,
                       reduced each step by the fastest the gap can close; while it
                       stays positive the pair is skipped (forces.sweep)
+    8-10 MIDWAY_RATE  the MIDWAY change of the last step, 11 LAMBDA_RATE LAMBDA's:
+                      the next warm start extrapolates by them (WARM_WITH_RATE)
 Int columns (P, N_INT):
     0    AXIS         cached OBB separating axis (obb.NO_AXIS = -1: none)
-    1    WARM_VALID   1 when MIDWAY and LAMBDA hold a converged solution
+    1    WARM_VALID   0: no warm start; WARM_POINT: MIDWAY and LAMBDA hold a converged
+                      solution; WARM_FRESH: one of the last step; WARM_WITH_RATE: and
+                      the rates hold its change from the step before
     2    TOUCHING     1 when the pair touched at the last evaluation
 
 A fresh row is all zeros except AXIS = -1 (so no axis is wrongly preferred).
@@ -35,10 +39,15 @@ TANGENTIAL = slice(0, 3)
 MIDWAY = slice(3, 6)
 LAMBDA = 6
 GAP = 7
-N_FLOAT = 8
+MIDWAY_RATE = slice(8, 11)
+LAMBDA_RATE = 11
+N_FLOAT = 12
 
 AXIS = 0
 WARM_VALID = 1
+WARM_POINT = 1  # WARM_VALID values beyond 0 (none)
+WARM_FRESH = 2
+WARM_WITH_RATE = 3
 TOUCHING = 2
 N_INT = 3
 

@@ -25,7 +25,8 @@ allocate their scratch arrays.
 """
 import numpy as np
 
-from pardem.contact.history import AXIS, GAP, LAMBDA, TOUCHING, WARM_VALID
+from pardem.contact.history import (AXIS, GAP, LAMBDA, LAMBDA_RATE, TOUCHING, WARM_FRESH,
+                                    WARM_POINT, WARM_VALID, WARM_WITH_RATE)
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
                                    all_spheres, pose_element, solve_element_pair,
                                    sphere_contact, spheres_apart, to_own_frame)
@@ -114,6 +115,54 @@ def _still_apart(history_floats, k, velocity, angular_velocity, bi, bj, reach_i,
         return True
     history_floats[k, GAP] = 0.0
     return False
+
+
+@kernel(inline="always")
+def _forget_rate(history_ints, k):
+    """Pair k was not solved this step: its stored point is no longer the last step's."""
+    if history_ints[k, WARM_VALID] > WARM_POINT:
+        history_ints[k, WARM_VALID] = WARM_POINT
+
+
+@kernel(inline="always")
+def _warm_start(history_floats, history_ints, k, position_i, body_rot_i, midway,
+                extrapolate):
+    """Pair k's warm start: the stored midway point (body i's frame) to world in midway,
+    and the multiplier returned; both moved on by the last step's change when it is
+    known (WARM_WITH_RATE) and extrapolate is set. The linear extrapolation leaves a start error of second
+    order in the step, so a contact in steady motion converges in one Newton step
+    (benchmarks/README.md, "Extrapolated warm start"). No warm start: midway untouched."""
+    valid = history_ints[k, WARM_VALID]
+    if valid == 0:
+        return history_floats[k, LAMBDA]
+    rate = 1.0 if extrapolate and valid == WARM_WITH_RATE else 0.0
+    x = history_floats[k, 3] + rate * history_floats[k, 8]
+    y = history_floats[k, 4] + rate * history_floats[k, 9]
+    z = history_floats[k, 5] + rate * history_floats[k, 10]
+    for d in range(3):
+        midway[d] = position_i[d] + body_rot_i[d, 0] * x + body_rot_i[d, 1] * y + body_rot_i[d, 2] * z
+    return history_floats[k, LAMBDA] + rate * history_floats[k, LAMBDA_RATE]
+
+
+@kernel(inline="always")
+def _store_warm_start(history_floats, history_ints, k, position_i, body_rot_i, midway, lam,
+                      warm_converged):
+    """Store pair k's converged midway point (world, to body i's frame) and multiplier;
+    after a warm solve from the last step's point that converged without a retry
+    (warm_converged), also their change since then, for the next step's extrapolation
+    (_warm_start)."""
+    x, y, z = to_own_frame(position_i, body_rot_i, midway)
+    with_rate = warm_converged and history_ints[k, WARM_VALID] >= WARM_FRESH
+    if with_rate:
+        history_floats[k, 8] = x - history_floats[k, 3]
+        history_floats[k, 9] = y - history_floats[k, 4]
+        history_floats[k, 10] = z - history_floats[k, 5]
+        history_floats[k, LAMBDA_RATE] = lam - history_floats[k, LAMBDA]
+    history_floats[k, 3] = x
+    history_floats[k, 4] = y
+    history_floats[k, 5] = z
+    history_floats[k, LAMBDA] = lam
+    history_ints[k, WARM_VALID] = WARM_WITH_RATE if with_rate else WARM_FRESH
 
 
 @kernel(inline="always")
@@ -210,15 +259,16 @@ PAIR_SCRATCH_ROWS = 13
 def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                 elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
-                history_floats, history_ints, tolerance,
-                max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
+                history_floats, history_ints, extrapolate, tolerance, max_iterations,
+                morph_steps, distance_min_blockiness, dt, clip_attraction,
                 force, torque, stats, n_owned, with_tangential, with_rolling,
                 work, system, morph, scratch, queue, queued):
     """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
     accumulated into force and torque; with_tangential / with_rolling switch Eqs. 16-17 and
     18 (a scene without a term never evaluates it). Rows below n_owned are this rank's
     bodies: a pair is counted in the stats only where its first (lower-id) body is owned,
-    so a pair across a slab boundary, evaluated on both ranks, is counted once. work,
+    so a pair across a slab boundary, evaluated on both ranks, is counted once.
+    extrapolate: warm starts moved on by their last step's change (_warm_start). work,
     system, morph: the narrow-phase workspaces, scratch (PAIR_SCRATCH_ROWS, 3): one pair's
     poses and vectors."""
     rot_i = scratch[0:3]
@@ -248,6 +298,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
         elif use_gap and _still_apart(history_floats, k, velocity, angular_velocity, bi,
                                       bj, elem_reach[ei], elem_reach[ej], dt):
             stats[STAT_SKIPPED] += once  # no geometry this step: an exact skip, not a guess
+            _forget_rate(history_ints, k)
             continue
         else:
             body_rot_i = body_rot[bi]
@@ -271,17 +322,15 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 if axis != NO_AXIS or gap > 0.0:
                     _clear_tangential(history_floats, k)
                     history_floats[k, GAP] = max(0.0, gap, axis_bound)
+                    _forget_rate(history_ints, k)
                     continue
             warm = history_ints[k, WARM_VALID] != 0
-            if warm:
-                for d in range(3):
-                    midway[d] = (position[bi, d] + body_rot_i[d, 0] * history_floats[k, 3]
-                                 + body_rot_i[d, 1] * history_floats[k, 4]
-                                 + body_rot_i[d, 2] * history_floats[k, 5])
+            lam_start = _warm_start(history_floats, history_ints, k, position[bi],
+                                    body_rot_i, midway, extrapolate)
             overlap, status, iterations, lam = solve_element_pair(
                 elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
                 elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
-                midway, history_floats[k, LAMBDA], warm, tolerance, max_iterations, morph_steps,
+                midway, lam_start, warm, tolerance, max_iterations, morph_steps,
                 distance_min_blockiness, normal, point, work, system, morph)
             stats[STAT_SOLVES] += once
             stats[STAT_ITERATIONS] += once * iterations
@@ -292,12 +341,8 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                     stats[STAT_FAILED_J] = bj
                 history_ints[k, WARM_VALID] = 0
             else:
-                x, y, z = to_own_frame(position[bi], body_rot_i, midway)
-                history_floats[k, 3] = x
-                history_floats[k, 4] = y
-                history_floats[k, 5] = z
-                history_floats[k, LAMBDA] = lam
-                history_ints[k, WARM_VALID] = 1
+                _store_warm_start(history_floats, history_ints, k, position[bi], body_rot_i,
+                                  midway, lam, warm and status == STATUS_CONVERGED)
             if overlap <= 0.0:
                 _set_apart(history_floats, history_ints, k, max(0.0, direction_gap(
                     elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,

@@ -30,7 +30,11 @@ if TYPE_CHECKING:
     from pardem.simulation import Simulation
 
 FORMAT = "pardem-checkpoint"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+# Version 1 (before the warm-start rates) had history floats of 8 columns; its rows are
+# read with the rate columns zero, i.e. no extrapolation at the first step.
+READABLE_VERSIONS = (1, 2)
+_V1_HISTORY_FLOATS = 8
 TMP_SUFFIX = ".tmp"
 HISTORY_GROUPS = ("pair_history", "wall_history")
 _INTEGER_BODY_ARRAYS = ("id", "shape", "material")
@@ -203,9 +207,10 @@ def _read(file: h5py.File, name: str) -> Checkpoint:
     if attrs.get("format") != FORMAT:
         raise InputError(name, "format", f"not a pardem checkpoint (no attribute "
                          f"format = '{FORMAT}')")
-    if int(attrs["format_version"]) != FORMAT_VERSION:
-        raise InputError(name, "format_version", f"version {int(attrs['format_version'])} "
-                         f"is not {FORMAT_VERSION}, the one this pardem reads")
+    version = int(attrs["format_version"])
+    if version not in READABLE_VERSIONS:
+        raise InputError(name, "format_version", f"version {version} is not one this pardem "
+                         f"reads ({', '.join(map(str, READABLE_VERSIONS))})")
     bodies = {column: _rows(file, name, f"bodies/{column}", *BODY_COLUMNS[column])
               for column in STATE_ARRAYS}
     count = len(bodies["id"])
@@ -218,8 +223,13 @@ def _read(file: h5py.File, name: str) -> Checkpoint:
         raise InputError(name, "bodies/id", "a body id occurs twice")
     histories = []
     for group in HISTORY_GROUPS:
-        columns = {column: _rows(file, name, f"{group}/{column}", *HISTORY_COLUMNS[column])
+        columns = {column: _rows(file, name, f"{group}/{column}",
+                                 *_history_column(column, version))
                    for column in HISTORY_COLUMNS}
+        if version == 1:
+            floats = np.zeros((len(columns["floats"]), N_FLOAT))
+            floats[:, :_V1_HISTORY_FLOATS] = columns["floats"]
+            columns["floats"] = floats
         if len({len(rows) for rows in columns.values()}) != 1:
             raise InputError(name, group, "keys, floats and ints have different row counts")
         # unpack sorts by key and keeps one row per key
@@ -241,6 +251,13 @@ def _read(file: h5py.File, name: str) -> Checkpoint:
         shape_volume=np.asarray(attrs["shape_volume"], dtype=np.float64),
         material_names=[s.decode() for s in attrs["material_names"]],
         wall_count=int(attrs["wall_count"]))
+
+
+def _history_column(column: str, version: int) -> tuple[np.dtype, tuple[int, ...]]:
+    """(dtype, row shape) of a history dataset in a checkpoint of this format version."""
+    if column == "floats" and version == 1:
+        return np.dtype(np.float64), (_V1_HISTORY_FLOATS,)
+    return HISTORY_COLUMNS[column]
 
 
 def _rows(file: h5py.File, name: str, key: str, dtype: np.dtype,
