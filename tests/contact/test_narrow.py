@@ -253,6 +253,54 @@ def test_linear_solve_and_regularisation_path():
     assert narrow.solve_augmented_4x4(singular) < narrow.SINGULAR_PIVOT
 
 
+def _bordered_system(rng, curvature_floor):
+    """Eq. 13's shape: [[A, b], [c^T, 0]] with A symmetric, and a right-hand side."""
+    H = rng.normal(size=(3, 3))
+    A = H @ H.T + curvature_floor * np.eye(3)
+    g_i = rng.normal(size=3)
+    g_j = -0.9 * g_i + 0.1 * rng.normal(size=3)
+    system = np.zeros((4, 5))
+    system[:3, :3] = A
+    system[:3, 3] = 2.0 * g_j
+    system[3, :3] = g_i - g_j
+    system[:, 4] = rng.normal(size=4)
+    return system
+
+
+def test_bordered_solve_matches_elimination_and_bounds_its_pivots():
+    """solve_bordered_4x4's closed form gives elimination's solution, also for a singular
+    A (flat on flat: the augmented A' is regular), and never reports a system as better
+    conditioned than elimination's smallest pivot says; a near-singular M goes to
+    elimination itself, bit for bit."""
+    rng = np.random.default_rng(21)
+    for case in range(400):
+        system = _bordered_system(rng, curvature_floor=10.0 ** rng.uniform(-14, 1))
+        if case % 4 == 0:  # A singular, M still regular
+            u, s, vt = np.linalg.svd(system[:3, :3])
+            s[2] = 0.0
+            system[:3, :3] = (u * s) @ u.T
+        largest = np.abs(system[:, :4]).max()
+        exact = np.linalg.solve(system[:, :4], system[:, 4])
+        by_elimination = system.copy()
+        pivot_ratio = narrow.solve_augmented_4x4(by_elimination)
+        bordered = system.copy()
+        ratio = narrow.solve_bordered_4x4(bordered, largest)
+        assert narrow.SINGULAR_PIVOT < ratio <= pivot_ratio
+        condition = np.linalg.cond(system[:, :4])
+        np.testing.assert_allclose(bordered[:, 4], exact, rtol=0,
+                                   atol=1e-14 * condition * np.abs(exact).max())
+    for scale in (1e-7, 1e-12, 0.0):  # b -> 0: det M -> 0
+        system = _bordered_system(rng, curvature_floor=1.0)
+        system[:3, 3] *= scale
+        by_elimination = system.copy()
+        pivot_ratio = narrow.solve_augmented_4x4(by_elimination)
+        bordered = system.copy()
+        ratio = narrow.solve_bordered_4x4(bordered, np.abs(system[:, :4]).max())
+        assert ratio == pivot_ratio and np.array_equal(bordered, by_elimination)
+        if scale < 1e-10:
+            assert ratio < narrow.SINGULAR_PIVOT
+
+
 @pytest.mark.parametrize("n", [4.0, 3.5, 2.0])
 def test_predicted_newton_exit_equals_fresh_evaluation(n):
     """A Newton exit on a predicted step (no confirming evaluation) returns Taylor-model

@@ -285,6 +285,81 @@ def solve_augmented_4x4(system):
     return smallest_pivot / largest
 
 
+# solve_bordered_4x4 takes its closed form when |det M| >= BORDERED_MIN_DET max|M|^4
+# (then partial pivoting's smallest pivot would be at least BORDERED_MIN_DET / 512 of
+# max|M|, as its pivots are at most 8 max|M|: far above SINGULAR_PIVOT, so the closed
+# form never hides a near-singular system) and |det A'| >= BORDERED_MIN_DET |A'|^3
+BORDERED_MIN_DET = 1e-6
+
+
+@kernel(inline="always")
+def solve_bordered_4x4(system, largest):
+    """solve_augmented_4x4 for Eq. 13's bordered system [[A, b], [c^T, 0]] (A symmetric
+    3x3) in closed form; largest = max |M entry|.
+
+    A is near singular: G's Hessian vanishes along the ray from its element's centre, and
+    the two rays of a contact are nearly opposite. So first the last row, times
+    kappa c, is added to the first three (an augmented Lagrangian: the same solution):
+    A' = A + kappa c c^T, r' = r + kappa c r_4, kappa = max|M| / |c|^2, which is well
+    conditioned because each ray has a positive component along the normal (Euler:
+    x . grad h = n1 h > 0). Then by the Schur complement of A' with its adjugate:
+    y = adj r', z = adj b, dlambda = (c.y - det(A') r_4) / (c.z), u = (y - z dlambda) /
+    det(A'); c.z = -det M (a row operation keeps det M). Two divisions, no pivot search
+    (benchmarks/README.md, "Narrow phase"). A system outside the thresholds above goes
+    to solve_augmented_4x4. Returns what solve_augmented_4x4 returns, or for the closed
+    form a lower bound of it."""
+    c0 = system[3, 0]
+    c1 = system[3, 1]
+    c2 = system[3, 2]
+    cc = c0 * c0 + c1 * c1 + c2 * c2
+    if not (cc > 0.0 and largest > 0.0):
+        return solve_augmented_4x4(system)
+    kappa = largest / cc
+    k0 = kappa * c0
+    k1 = kappa * c1
+    k2 = kappa * c2
+    a00 = system[0, 0] + k0 * c0
+    a01 = system[0, 1] + k0 * c1
+    a02 = system[0, 2] + k0 * c2
+    a11 = system[1, 1] + k1 * c1
+    a12 = system[1, 2] + k1 * c2
+    a22 = system[2, 2] + k2 * c2
+    m00 = a11 * a22 - a12 * a12
+    m01 = a02 * a12 - a01 * a22
+    m02 = a01 * a12 - a02 * a11
+    m11 = a00 * a22 - a02 * a02
+    m12 = a01 * a02 - a00 * a12
+    m22 = a00 * a11 - a01 * a01
+    det_a = a00 * m00 + a01 * m01 + a02 * m02
+    b0 = system[0, 3]
+    b1 = system[1, 3]
+    b2 = system[2, 3]
+    z0 = m00 * b0 + m01 * b1 + m02 * b2
+    z1 = m01 * b0 + m11 * b1 + m12 * b2
+    z2 = m02 * b0 + m12 * b1 + m22 * b2
+    cz = c0 * z0 + c1 * z1 + c2 * z2
+    size_a = max(abs(a00), abs(a11), abs(a22), abs(a01), abs(a02), abs(a12))
+    scale4 = largest * largest * largest * largest
+    if not (abs(det_a) >= BORDERED_MIN_DET * size_a * size_a * size_a
+            and abs(cz) >= BORDERED_MIN_DET * scale4):
+        return solve_augmented_4x4(system)
+    r4 = system[3, 4]
+    r0 = system[0, 4] + k0 * r4
+    r1 = system[1, 4] + k1 * r4
+    r2 = system[2, 4] + k2 * r4
+    y0 = m00 * r0 + m01 * r1 + m02 * r2
+    y1 = m01 * r0 + m11 * r1 + m12 * r2
+    y2 = m02 * r0 + m12 * r1 + m22 * r2
+    cy = c0 * y0 + c1 * y1 + c2 * y2
+    dlam = (cy - det_a * r4) / cz
+    inverse_det = 1.0 / det_a
+    system[0, 4] = (y0 - z0 * dlam) * inverse_det
+    system[1, 4] = (y1 - z1 * dlam) * inverse_det
+    system[2, 4] = (y2 - z2 * dlam) * inverse_det
+    system[3, 4] = dlam
+    return abs(cz) / (512.0 * scale4)
+
+
 @kernel(inline="always")
 def fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, mu, system):
     """Scaled Eq. 13 in system (4, 5) for the unknowns (dX / scale, dlambda); returns max |M|.
@@ -367,7 +442,7 @@ def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
     predicted_step = PREDICTED_STEP_FACTOR * math.sqrt(tolerance)
     for iteration in range(1, max_iterations + 1):
         largest = fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, 0.0, system)
-        regularised = solve_augmented_4x4(system) < SINGULAR_PIVOT
+        regularised = solve_bordered_4x4(system, largest) < SINGULAR_PIVOT
         if regularised:
             # flat on flat: tangential curvature ~ 0; damp the position block
             fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, REGULARISATION * largest, system)
@@ -575,7 +650,7 @@ def plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
     predicted_step = PREDICTED_STEP_FACTOR * math.sqrt(tolerance)
     for iteration in range(1, max_iterations + 1):
         largest = plain_fill_system(gi, hi, gj, hj, G_i, G_j, lam, scale, 0.0, system)
-        regularised = solve_augmented_4x4(system) < SINGULAR_PIVOT
+        regularised = solve_bordered_4x4(system, largest) < SINGULAR_PIVOT
         if regularised:
             plain_fill_system(gi, hi, gj, hj, G_i, G_j, lam, scale, REGULARISATION * largest, system)
             solve_augmented_4x4(system)
