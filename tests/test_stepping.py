@@ -120,3 +120,30 @@ def test_a_scene_of_spheres_compiles_no_newton_solver(tmp_path):
     # times before)
     twice = {name: sigs for name, sigs in cached_signatures(cache).items() if len(sigs) > 1}
     assert not twice
+
+
+def test_a_scene_of_plain_grains_compiles_no_general_solver(tmp_path):
+    """With an empty Numba cache, a scene whose elements are all plain (r+ = r-, n1 = n2:
+    the seed's grains) compiles the plain scalar solver only: not the general Newton
+    iteration nor the general shape kernels (contact.narrow.PLAIN_ONLY, pruned at compile
+    time), and each kernel once."""
+    import os
+    import subprocess
+    import sys
+
+    from pardem.jit import cached_signatures
+
+    scene = tmp_path / "grains.toml"
+    scene.write_text(BED.format(n=4.0))
+    cache = tmp_path / "numba"
+    subprocess.run([sys.executable, "-m", "pardem", "-q", "check", "--compile", str(scene)],
+                   env=dict(os.environ, NUMBA_CACHE_DIR=str(cache)), check=True,
+                   capture_output=True, timeout=600)
+    cached = {path.name for path in cache.rglob("*.nbi")}
+    for needed in ("advance_general", "place_candidates", "plain_midway_newton",
+                   "surface_distance"):
+        assert [name for name in cached if needed in name], needed
+    for never in ("narrow.midway_point_newton", "shape_function_grad", "_nested_"):
+        assert not [name for name in cached if never in name], never
+    twice = {name: sigs for name, sigs in cached_signatures(cache).items() if len(sigs) > 1}
+    assert not twice

@@ -20,7 +20,8 @@ from numba import njit
 
 from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
                                    STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
-                                   all_spheres, pose_element, solve_element_pair)
+                                   all_spheres, pose_element, solve_element_pair,
+                                   solver_paths)
 from pardem.contact.obb import NO_AXIS, rounded_separating_axis
 from pardem.shapes.quaternion import quat_to_matrix
 
@@ -41,7 +42,7 @@ def random_unit_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
 
 @njit(cache=True)
 def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_quat,
-                      elem_equal_radius, gap, work, system, morph, mats, vecs):
+                      elem_equal_radius, gap, work, system, morph, mats, vecs, paths):
     body_rot_i, body_rot_j, elem_rot, rot_i, rot_j = mats[0], mats[1], mats[2], mats[3], mats[4]
     origin_i, origin_j, origin_gap = vecs[0], vecs[1], vecs[2]
     midway, normal, point = vecs[3], vecs[4], vecs[5]
@@ -65,7 +66,7 @@ def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_qua
         # they would compile the whole solver a second time (the sweep passes variables)
         elem_params[ej], origin_j, rot_j, elem_equal_radius[ej], midway, 1.0, bool(False),
         INSERT_TOLERANCE, int(INSERT_MAX_ITERATIONS), int(DEFAULT_MORPH_STEPS),
-        DEFAULT_DISTANCE_MIN_BLOCKINESS, normal, point, work, system, morph)
+        DEFAULT_DISTANCE_MIN_BLOCKINESS, normal, point, work, system, morph, paths)
     if status != STATUS_CONVERGED and status != STATUS_RETRY_CONVERGED:
         return True  # undecided: refuse the candidate rather than risk an overlap
     return overlap > -gap
@@ -94,18 +95,19 @@ def _spheres_overlap(pi, qi, pj, qj, ei, ej, elem_offset, elem_quat, elem_params
 def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                      placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
                      elem_params, elem_offset, elem_quat, elem_equal_radius, grid_lo,
-                     cell_edge, grid_dims, cell_head, next_in_cell):
+                     cell_edge, grid_dims, cell_head, next_in_cell, paths):
     """Accept candidates in order until `needed` are placed or the batch is used up.
 
     placed_* (capacity rows) hold the bodies so far (n_placed of them) and receive the
     accepted ones; cell_head / next_in_cell are a linked-list cell grid over them.
-    Returns (n_placed after, candidates consumed).
+    paths: contact.narrow.solver_paths of the table (PLAIN_ONLY compiles no general
+    solver). Returns (n_placed after, candidates consumed).
     """
     return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                              placed_quat, placed_shape, n_placed, bound_radius,
                              shape_elem_start, elem_params, elem_offset, elem_quat,
                              elem_equal_radius, grid_lo, cell_edge,
-                             grid_dims, cell_head, next_in_cell, False)
+                             grid_dims, cell_head, next_in_cell, False, paths)
 
 
 @njit(cache=True)
@@ -113,21 +115,22 @@ def place_sphere_candidates(cand_position, cand_quat, cand_shape, needed, placed
                             placed_quat, placed_shape, n_placed, bound_radius,
                             shape_elem_start, elem_params, elem_offset, elem_quat,
                             elem_equal_radius, grid_lo, cell_edge,
-                            grid_dims, cell_head, next_in_cell):
+                            grid_dims, cell_head, next_in_cell, paths):
     """place_candidates when every element is a sphere: the overlap test in closed form,
-    so no Newton solver is compiled (forces.sweep.select_pair_sweep does the same)."""
+    so no Newton solver is compiled (forces.sweep.select_pair_sweep does the same);
+    paths is unused."""
     return _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                              placed_quat, placed_shape, n_placed, bound_radius,
                              shape_elem_start, elem_params, elem_offset, elem_quat,
                              elem_equal_radius, grid_lo, cell_edge,
-                             grid_dims, cell_head, next_in_cell, True)
+                             grid_dims, cell_head, next_in_cell, True, paths)
 
 
 @njit(inline="always")
 def _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                       placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
                       elem_params, elem_offset, elem_quat, elem_equal_radius, grid_lo,
-                      cell_edge, grid_dims, cell_head, next_in_cell, spheres):
+                      cell_edge, grid_dims, cell_head, next_in_cell, spheres, paths):
     """The placement loop; spheres (a constant) picks the overlap test, and Numba
     compiles only that one."""
     work = np.zeros((WORK_ROWS, 3))
@@ -178,7 +181,7 @@ def _place_candidates(cand_position, cand_quat, cand_shape, needed, placed_posit
                                             cand_position[c], cand_quat[c], placed_position[b],
                                             placed_quat[b], ea, eb, elem_params, elem_offset,
                                             elem_quat, elem_equal_radius, gap, work, system,
-                                            morph, mats, vecs)
+                                            morph, mats, vecs, paths)
                                     if overlapping:
                                         clear = False
                                         break
@@ -250,6 +253,7 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
         cell_head[flat] = row
 
     place = place_sphere_candidates if all_spheres(table.elem_params) else place_candidates
+    paths = solver_paths(table.elem_params)
     n_placed = n_fixed
     for index, (shape, count, lo, hi, seed) in enumerate(insertions):
         rng = np.random.default_rng(seed)
@@ -266,6 +270,6 @@ def insert_bodies(fixed_position: np.ndarray, fixed_quat: np.ndarray, fixed_shap
                 placed_shape, n_placed, bound, table.shape_elem_start, table.elem_params,
                 table.elem_offset, table.elem_quat, table.elem_equal_radius,
                 grid_lo, cell_edge, grid_dims,
-                cell_head, next_in_cell)
+                cell_head, next_in_cell, paths)
             attempts += used
     return (placed_position[n_fixed:], placed_quat[n_fixed:], placed_shape[n_fixed:])

@@ -20,7 +20,7 @@ from pardem.analysis.rest import RestMonitor
 from pardem.bodies import Bodies, make_bodies
 from pardem.contact.broad import element_pair_keys, expand_element_pairs, find_body_pairs
 from pardem.contact.history import ContactHistory, TOUCHING
-from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS
+from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS, solver_paths
 from pardem.contact.walls import wall_candidates
 from pardem.dynamics.integrator import predict_velocities
 from pardem.dynamics.rotation import quat_multiply
@@ -207,6 +207,8 @@ class Simulation:
         self.elements = PrincipalElementTable.from_table(self.table)
         # a scene of spheres never compiles the Newton solvers (stepping, forces.sweep)
         self._advance = select_advance(self.elements.elem_params)
+        # PLAIN_ONLY (None) for a table of plain elements: no general solver compiled
+        self._solver_paths = solver_paths(self.elements.elem_params)
         self._scratch = scratch_arrays()
         # bodies whose elements are all centred spheres are never posed: no matrices
         self._posed_bodies = not self.elements.elem_centred_sphere.all()
@@ -400,7 +402,7 @@ class Simulation:
                   b.predicted_velocity, b.predicted_angular_velocity, b.position_at_build,
                   self._body_rot)
         elements = (e.elem_params, e.elem_offset, e.elem_rot, e.elem_equal_radius,
-                    e.elem_reach, e.elem_centred_sphere)
+                    e.elem_reach, e.elem_centred_sphere, self._solver_paths)
         pair_list = (self.pairs, self.pair_history.floats, self.pair_history.ints,
                      self.pair_e_star, self.pair_interaction, bool(self.separation_budget),
                      self._pair_stats, bool(self.extrapolate_warm_start))

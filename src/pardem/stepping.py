@@ -78,7 +78,7 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
      inv_inertia, body_mass, body_material, predicted_velocity, predicted_angular_velocity,
      position_at_build, body_rot) = bodies
     (elem_params, elem_offset, elem_rot, elem_equal_radius, elem_reach,
-     elem_centred_sphere) = elements
+     elem_centred_sphere, solver_paths) = elements
     (pairs, pair_history_floats, pair_history_ints, pair_e_star, pair_interaction, use_gap,
      pair_stats, extrapolate) = pair_list
     (wall_candidates, wall_history_floats, wall_history_ints, wall_point, wall_normal,
@@ -105,8 +105,8 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     else:
         _pair_sweep(pairs, position, body_rot, predicted_velocity, predicted_angular_velocity,
                     body_mass, body_material, elem_params, elem_offset, elem_rot,
-                    elem_equal_radius, elem_reach, elem_centred_sphere, use_gap, pair_e_star,
-                    pair_interaction,
+                    elem_equal_radius, elem_reach, elem_centred_sphere, solver_paths,
+                    use_gap, pair_e_star, pair_interaction,
                     pair_history_floats, pair_history_ints, extrapolate, tolerance,
                     max_iterations,
                     morph_steps, distance_min_blockiness, dt, clip_attraction, force,
@@ -203,7 +203,9 @@ def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settin
                    torque, inv_mass, inv_inertia, mass, material, predicted_velocity,
                    predicted_angular_velocity, position_at_build, body_rot)
         elements  (params, offset, rot, equal_radius, reach, centred_sphere) of the
-                   principal element table
+                   principal element table, and its solver paths (contact.narrow.
+                   solver_paths: None when every element is plain, so the general
+                   solver is not compiled)
         pair_list (pairs, history floats, history ints, e_star, interaction, use_gap,
                    stats, extrapolate)
         walls     (candidates, history floats, history ints, point, normal, e_star,

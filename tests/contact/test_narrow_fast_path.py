@@ -60,6 +60,10 @@ def test_plain_path_equals_general_path_cold_and_warm(n):
         o_j = o_i + rng.uniform(0.4, 1.1) * reach * direction
         cold = [solve(path, p_i, o_i, R_i, p_j, o_j, R_j, np.zeros(3), 1.0, False) for path in (True, False)]
         check_equal(*cold)
+        if k % 10 == 0:  # PLAIN_ONLY (a table of plain elements) is the plain path exactly
+            only = solve(narrow.PLAIN_ONLY, p_i, o_i, R_i, p_j, o_j, R_j, np.zeros(3), 1.0, False)
+            for a, b in zip(only, cold[0]):
+                np.testing.assert_array_equal(a, b)
         # warm: both paths from the same previous solution after a DEM-step-like motion
         moved = o_j + 1e-4 * reach * rng.normal(size=3)
         warm = [solve(path, p_i, o_i, R_i, p_j, moved, R_j, cold[1][4], cold[1][3], True) for path in (True, False)]
@@ -74,3 +78,14 @@ def test_selection_needs_plain_and_equal_exponents():
         q = p.copy()
         q[k] = value
         assert not narrow.is_plain_separable(q)
+
+
+def test_solver_paths_is_plain_only_for_a_table_of_plain_elements():
+    p = np.array([[1.0, 1.0, 0.8, 0.8, 1.5, 1.5, 4.0, 4.0], [2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]])
+    assert narrow.solver_paths(p) is narrow.PLAIN_ONLY
+    poly = p.copy()
+    poly[1, 3] = 1.5  # r_y- != r_y+: a poly-superquadric
+    nested = p.copy()
+    nested[0, 7] = 3.0  # n1 != n2
+    for table in (poly, nested):
+        assert narrow.solver_paths(table) is narrow.SOME_GENERAL

@@ -708,8 +708,10 @@ def plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
 
 @kernel(inline="always")
 def midway_solve(plain, p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system):
-    """plain_midway_newton when plain, else midway_point_newton."""
-    if plain:
+    """plain_midway_newton when plain (True or PLAIN_ONLY), else midway_point_newton."""
+    if plain is None:  # PLAIN_ONLY: the general solver is not even compiled
+        return plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system)
+    elif plain:
         return plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system)
     return midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance, max_iterations, work, system)
 
@@ -818,7 +820,9 @@ def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, plai
     ic = 1.0 / params[4]
     previous = abs(t)
     for iteration in range(SURFACE_MAX_ITERATIONS):
-        if plain:
+        if plain is None:  # PLAIN_ONLY (midway_solve)
+            F, g0, g1, g2 = plain_separable_grad(x0 + t * nx, y0 + t * ny, z0 + t * nz, ia, ib, ic, params[6])
+        elif plain:
             F, g0, g1, g2 = plain_separable_grad(x0 + t * nx, y0 + t * ny, z0 + t * nz, ia, ib, ic, params[6])
         else:
             F = shape_function_grad(params, x0 + t * nx, y0 + t * ny, z0 + t * nz, grad)
@@ -938,10 +942,29 @@ def all_spheres(elem_params: np.ndarray) -> bool:
     return bool(np.all((p[:, 6] == 2.0) & (p[:, 7] == 2.0) & np.all(p[:, 1:6] == p[:, :1], axis=1)))
 
 
+# The `paths` argument of solve_element_pair: the element table holds only plain
+# elements (PLAIN_ONLY, i.e. None: Numba prunes every branch to the general solver, which
+# is then never compiled, about a sixth of a cold start) or any (SOME_GENERAL: each pair
+# picks its path). A type, not a value, so that the pruning crosses kernel calls.
+PLAIN_ONLY = None
+SOME_GENERAL = False
+
+
+def solver_paths(elem_params: np.ndarray):
+    """PLAIN_ONLY when every element of the table is_plain_separable, else SOME_GENERAL
+    (numpy, for choosing a scene's kernels in Python)."""
+    p = np.asarray(elem_params).reshape(-1, 8)
+    plain = (p[:, 0] == p[:, 1]) & (p[:, 2] == p[:, 3]) & (p[:, 4] == p[:, 5]) & (p[:, 6] == p[:, 7])
+    return PLAIN_ONLY if bool(np.all(plain)) else SOME_GENERAL
+
+
 @kernel(inline="always")
-def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph):
+def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph, paths):
     """Contact of one element pair in world coordinates (solve_element_pair_on), on the
-    plain scalar path when both elements are is_plain_separable."""
+    plain scalar path when both elements are is_plain_separable; paths: PLAIN_ONLY or
+    SOME_GENERAL (solver_paths of the element table)."""
+    if paths is None:
+        return solve_element_pair_on(None, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
     plain = is_plain_separable(p_i) and is_plain_separable(p_j)
     return solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
 
@@ -959,7 +982,8 @@ def solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam,
     point = X0; the sphere fallback gives the equal-volume spheres' gap.
     The solve runs in element i's own frame; X, normal and point are world. plain: run
     the scalar path (valid only when both elements are is_plain_separable; tests compare
-    it with plain = False, the general path).
+    it with plain = False, the general path); None (PLAIN_ONLY) as True, with the general
+    path not compiled.
     """
     if is_sphere(p_i) and is_sphere(p_j):
         overlap = sphere_contact(o_i, p_i[0], o_j, p_j[0], normal, point)
@@ -1097,7 +1121,7 @@ def narrow_phase_sweep(
             elem_params[ei], o_i, R_i, elem_equal_radius[ei],
             elem_params[ej], o_j, R_j, elem_equal_radius[ej],
             X, warm_lambda[k], warm, tolerance, max_iterations, morph_steps, distance_min_blockiness,
-            normal[k], point[k], work, system, morph,
+            normal[k], point[k], work, system, morph, SOME_GENERAL,
         )
         overlap[k] = d
         status[k] = st

@@ -258,8 +258,9 @@ PAIR_SCRATCH_ROWS = 13
 @kernel
 def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
-                elem_reach, elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
-                history_floats, history_ints, extrapolate, tolerance, max_iterations,
+                elem_reach, elem_centred_sphere, solver_paths, use_gap, pair_e_star,
+                pair_interaction, history_floats, history_ints, extrapolate, tolerance,
+                max_iterations,
                 morph_steps, distance_min_blockiness, dt, clip_attraction,
                 force, torque, stats, n_owned, with_tangential, with_rolling,
                 work, system, morph, scratch, queue, queued):
@@ -268,7 +269,9 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     18 (a scene without a term never evaluates it). Rows below n_owned are this rank's
     bodies: a pair is counted in the stats only where its first (lower-id) body is owned,
     so a pair across a slab boundary, evaluated on both ranks, is counted once.
-    extrapolate: warm starts moved on by their last step's change (_warm_start). work,
+    extrapolate: warm starts moved on by their last step's change (_warm_start).
+    solver_paths: contact.narrow.PLAIN_ONLY or SOME_GENERAL (solver_paths of the element
+    table; with PLAIN_ONLY the general solver is not compiled). work,
     system, morph: the narrow-phase workspaces, scratch (PAIR_SCRATCH_ROWS, 3): one pair's
     poses and vectors."""
     rot_i = scratch[0:3]
@@ -331,7 +334,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
                 elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
                 midway, lam_start, warm, tolerance, max_iterations, morph_steps,
-                distance_min_blockiness, normal, point, work, system, morph)
+                distance_min_blockiness, normal, point, work, system, morph, solver_paths)
             stats[STAT_SOLVES] += once
             stats[STAT_ITERATIONS] += once * iterations
             if status != STATUS_CONVERGED and status != STATUS_RETRY_CONVERGED:
