@@ -391,7 +391,8 @@ def support_point(p, dx, dy, dz, out):
     s^n2 + t^n2 = 1, the in-plane maximum of A s + B t is P = (A^q2 + B^q2)^(1/q2)
     (q = n/(n-1)), then P rho + C Z is maximised on rho^n1 + Z^n1 = 1 the same way.
     For n1 = n2 = n this is x_i = a_i sign(d_i) |a_i d_i|^(1/(n-1)) /
-    (sum_j |a_j d_j|^(n/(n-1)))^(1/n). A zero component of d gives a zero coordinate;
+    (sum_j |a_j d_j|^(n/(n-1)))^(1/n), evaluated so (_equal_exponent_support; within each
+    octant a poly-superquadric is a plain one). A zero component of d gives a zero coordinate;
     d = 0 (every point maximises) returns (r_x+, 0, 0).
     """
     a = _octant_axis(dx, p[0], p[1])
@@ -407,6 +408,9 @@ def support_point(p, dx, dy, dz, out):
         out[1] = 0.0
         out[2] = 0.0
         return
+    if n1 == n2:
+        _equal_exponent_support(A, B, C, a, b, c, n1, dx, dy, dz, out)
+        return
     if A == 0.0 and B == 0.0:
         s = 0.0
         t = 0.0
@@ -418,6 +422,37 @@ def support_point(p, dx, dy, dz, out):
     out[0] = math.copysign(a * rho * s, dx)
     out[1] = math.copysign(b * rho * t, dy)
     out[2] = math.copysign(c * Z, dz)
+
+
+@kernel(inline="always")
+def _equal_exponent_support(A, B, C, a, b, c, n, dx, dy, dz, out):
+    """support_point for n1 = n2 = n in one split: x_i = a_i sign(d_i) w_i^(1/(n-1)) /
+    S^(1/n), S = sum w_i^(n/(n-1)), with w = (A, B, C) / max (S in [1, 3]). Three pow
+    and a root (square roots for n = 2 and 4, no pow for n = 2) instead of the nested
+    splits' six pow. Requires max(A, B, C) > 0."""
+    largest = max(A, B, C)
+    A /= largest
+    B /= largest
+    C /= largest
+    if n == 2.0:
+        sa = A
+        sb = B
+        sc = C
+    else:
+        root = 1.0 / (n - 1.0)
+        sa = A**root
+        sb = B**root
+        sc = C**root
+    total = A * sa + B * sb + C * sc
+    if n == 2.0:
+        norm = 1.0 / math.sqrt(total)
+    elif n == 4.0:
+        norm = 1.0 / math.sqrt(math.sqrt(total))
+    else:
+        norm = total ** (-1.0 / n)
+    out[0] = math.copysign(a * sa * norm, dx)
+    out[1] = math.copysign(b * sb * norm, dy)
+    out[2] = math.copysign(c * sc * norm, dz)
 
 
 @kernel(inline="always")
