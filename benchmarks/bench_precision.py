@@ -19,7 +19,8 @@ step). Errors at the end:
 A settled bed is nearly static, so differences grow from the settings, not from chaos
 (the same variant run twice is bit-identical). Rows: the scene's defaults; Newton
 tolerance 1e-4 ... 1e-12; iteration caps; morph steps (cold starts only); the skin
-(neighbour-list rebuilds); warm start off (every solve cold); dt x 2 and / 2. Step time is
+(neighbour-list rebuilds); warm start off (every solve cold) and not extrapolated (from
+the last step's point); dt x 2 and / 2. Step time is
 the median of --repeat runs of each variant.
 """
 import argparse
@@ -51,6 +52,7 @@ def variants(scene):
     for factor in (0.5, 2.0):
         yield f"skin x {factor:g} ({contact.skin * factor * 1e3:.2g} mm)", {"skin_factor": factor}
     yield "warm start off", {"cold": True}
+    yield "warm start not extrapolated", {"extrapolate": False}
     for factor in (2.0, 0.5):
         yield f"dt x {factor:g}", {"dt_factor": factor}
 
@@ -65,6 +67,7 @@ def run(scene, state, settings: dict, duration: float):
     sim.max_iterations = settings.get("max_iterations", sim.max_iterations)
     sim.morph_steps = settings.get("morph_steps", sim.morph_steps)
     sim.dt = state.dt * settings.get("dt_factor", 1.0)
+    sim.extrapolate_warm_start = settings.get("extrapolate", True)
     steps = int(round(duration / sim.dt))
     started = time.perf_counter()
     if settings.get("cold"):
