@@ -126,7 +126,7 @@ def test_a_scene_of_plain_grains_compiles_no_general_solver(tmp_path):
     """With an empty Numba cache, a scene whose elements are all plain (r+ = r-, n1 = n2:
     the seed's grains) compiles the plain scalar solver only: not the general Newton
     iteration nor the general shape kernels (contact.narrow.PLAIN_ONLY, pruned at compile
-    time), and each kernel once."""
+    time), nor the asymmetric rotor, and each kernel once."""
     import os
     import subprocess
     import sys
@@ -143,7 +143,9 @@ def test_a_scene_of_plain_grains_compiles_no_general_solver(tmp_path):
     for needed in ("advance_general", "place_candidates", "plain_midway_newton",
                    "surface_distance"):
         assert [name for name in cached if needed in name], needed
-    for never in ("narrow.midway_point_newton", "shape_function_grad", "_nested_"):
+    # the grains are symmetric tops (a = b): no NO_SQUISH rotor either (integrator.TOPS_ONLY)
+    for never in ("narrow.midway_point_newton", "shape_function_grad", "_nested_",
+                  "rotate_free", "_turn_about_principal_axis"):
         assert not [name for name in cached if never in name], never
     twice = {name: sigs for name, sigs in cached_signatures(cache).items() if len(sigs) > 1}
     assert not twice

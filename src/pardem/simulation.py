@@ -22,7 +22,7 @@ from pardem.contact.broad import element_pair_keys, expand_element_pairs, find_b
 from pardem.contact.history import ContactHistory, TOUCHING
 from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS, solver_paths
 from pardem.contact.walls import wall_candidates
-from pardem.dynamics.integrator import predict_velocities
+from pardem.dynamics.integrator import predict_velocities, rotor_kinds
 from pardem.dynamics.rotation import quat_multiply
 from pardem.dynamics.timestep import choose_time_step
 from pardem.errors import RunError
@@ -209,6 +209,8 @@ class Simulation:
         self._advance = select_advance(self.elements.elem_params)
         # PLAIN_ONLY (None) for a table of plain elements: no general solver compiled
         self._solver_paths = solver_paths(self.elements.elem_params)
+        # TOPS_ONLY (None) when every shape is a spherical or symmetric top: no NO_SQUISH
+        self._rotors = rotor_kinds(1.0 / self.table.shape_principal_moments)
         self._scratch = scratch_arrays()
         # bodies whose elements are all centred spheres are never posed: no matrices
         self._posed_bodies = not self.elements.elem_centred_sphere.all()
@@ -412,7 +414,7 @@ class Simulation:
         settings = (self.tolerance, self.max_iterations, self.morph_steps,
                     self.distance_min_blockiness, self.with_tangential, self.with_rolling,
                     CLIP_NORMAL_FORCE, self.gravity, self.dt, 0.5 * self.skin,
-                    MAX_OVERLAP_FRACTION)
+                    MAX_OVERLAP_FRACTION, self._rotors)
         ghosts = self.domain.kernel_args if self.domain.parallel else serial_ghosts(bodies)
         return bodies, elements, pair_list, walls, settings, self._scratch, ghosts
 

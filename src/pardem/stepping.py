@@ -51,10 +51,11 @@ def _begin(bodies, settings):
      inv_inertia, body_mass, body_material, predicted_velocity, predicted_angular_velocity,
      position_at_build, body_rot) = bodies
     (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
-     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio) = settings
+     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
+     rotors) = settings
     first_half(n_owned, position, velocity, quaternion, angular_momentum, force, torque,
                inv_mass, inv_inertia, gravity, dt, predicted_velocity,
-               predicted_angular_velocity)
+               predicted_angular_velocity, rotors)
     n = n_owned
     return moved_beyond(position[:n], position_at_build[:n], half_skin)
 
@@ -84,7 +85,8 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     (wall_candidates, wall_history_floats, wall_history_ints, wall_point, wall_normal,
      wall_e_star, wall_interaction, wall_stats) = walls
     (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
-     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio) = settings
+     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
+     rotors) = settings
     work, system, morph, pair_scratch, wall_scratch, queue, queued = scratch
     for b in range(force.shape[0]):
         for d in range(3):
@@ -135,7 +137,8 @@ def _end(bodies, pair_list, walls, settings):
      inv_inertia, body_mass, body_material, predicted_velocity, predicted_angular_velocity,
      position_at_build, body_rot) = bodies
     (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
-     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio) = settings
+     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
+     rotors) = settings
     n = n_owned
     kick(velocity[:n], angular_momentum[:n], force[:n], torque[:n], inv_mass[:n], gravity,
          0.5 * dt)
@@ -212,7 +215,8 @@ def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settin
                    interaction, stats)
         settings  (tolerance, max_iterations, morph_steps, distance_min_blockiness,
                    with_tangential, with_rolling, clip_attraction, gravity, dt,
-                   half_skin, max_overlap_ratio)
+                   half_skin, max_overlap_ratio, rotors: dynamics.integrator.rotor_kinds
+                   of the bodies, None when all are tops: no NO_SQUISH rotor compiled)
         scratch   scratch_arrays()
         ghosts    (parallel, targets, send_rows, send_row_start, send_at,
                    recv_row_start, recv_at, rank, send_buffer, recv_buffer):

@@ -227,3 +227,30 @@ def test_symmetric_top_fast_path_is_the_exact_free_rotation(axis):
         for _ in range(2000):
             rotate_free(reference, momentum, inv_inertia, dt / 2000)
         assert min(np.abs(reference - fast).max(), np.abs(reference + fast).max()) < 1e-11
+
+
+def test_tops_only_rotation_is_the_general_dispatch_bit_for_bit():
+    """rotate_top with TOPS_ONLY (no NO_SQUISH compiled) turns spherical and symmetric
+    tops exactly as the general dispatch; rotor_kinds gives TOPS_ONLY only when every
+    shape is a top, with a margin that the density's rounding cannot cross."""
+    from pardem.dynamics.integrator import (ANY_ROTOR, SPHERICAL_TOP_TOLERANCE, TOPS_ONLY,
+                                            rotate_top, rotor_kinds)
+
+    rng = np.random.default_rng(5)
+    tops = [np.full(3, 2.0), np.array([3.5, 2.0, 2.0]), np.array([2.0, 3.5, 2.0]),
+            np.array([2.0, 2.0, 3.5])]
+    for inv_inertia in tops:
+        for _ in range(5):
+            q = rng.standard_normal(4)
+            q /= np.linalg.norm(q)
+            momentum = rng.standard_normal(3)
+            general, only = q.copy(), q.copy()
+            rotate_top(general, momentum, inv_inertia, 0.01, ANY_ROTOR)
+            rotate_top(only, momentum, inv_inertia, 0.01, TOPS_ONLY)
+            np.testing.assert_array_equal(only, general)
+    assert rotor_kinds(np.array(tops)) is TOPS_ONLY
+    asymmetric = np.array([1.0, 2.0, 3.0])
+    assert rotor_kinds(np.vstack([tops, asymmetric])) is ANY_ROTOR
+    # equal to half the kernels' tolerance: a top for the kernels, but not safely so
+    near = np.array([2.0, 2.0 * (1.0 + 0.5 * SPHERICAL_TOP_TOLERANCE), 3.0])
+    assert rotor_kinds(near[None, :]) is ANY_ROTOR

@@ -137,18 +137,49 @@ def spin_symmetric_top(q, angular_momentum, inv_inertia, axis, dt):
     return inv_perp
 
 
+# The `rotors` argument of first_half: every body a spherical or symmetric top
+# (TOPS_ONLY, None: Numba prunes the NO_SQUISH branch, which is then never compiled) or
+# any (ANY_ROTOR). A type, not a value, as contact.narrow.PLAIN_ONLY.
+TOPS_ONLY = None
+ANY_ROTOR = False
+
+
+def is_top(inv_inertia: np.ndarray, tolerance: float = SPHERICAL_TOP_TOLERANCE) -> np.ndarray:
+    """Rows (N, 3) of inverse principal moments with two equal to `tolerance` (relative):
+    spherical or symmetric tops, by _symmetry_axis's test."""
+    m = np.asarray(inv_inertia, dtype=np.float64).reshape(-1, 3)
+
+    def equal(x, y):
+        return np.abs(x - y) <= tolerance * np.maximum(x, y)
+
+    return equal(m[:, 1], m[:, 2]) | equal(m[:, 0], m[:, 2]) | equal(m[:, 0], m[:, 1])
+
+
+def rotor_kinds(shape_inv_inertia: np.ndarray):
+    """TOPS_ONLY when every shape (rows of inverse principal moments at unit density) is
+    a top, else ANY_ROTOR (for choosing the kernels). A tenth of the kernels' tolerance:
+    a body's moments (times its density, rounded) then pass the kernels' own test."""
+    tops = is_top(shape_inv_inertia, 0.1 * SPHERICAL_TOP_TOLERANCE)
+    return TOPS_ONLY if bool(np.all(tops)) else ANY_ROTOR
+
+
 @kernel(inline="always")
-def rotate_top(q, angular_momentum, inv_inertia, dt):
+def rotate_top(q, angular_momentum, inv_inertia, dt, rotors=ANY_ROTOR):
     """One body's free rotation by dt: exact for spherical and symmetric tops, NO_SQUISH
-    otherwise."""
+    otherwise (never compiled with rotors = TOPS_ONLY, for a table without
+    asymmetric bodies)."""
     if _is_spherical_top(inv_inertia):
         inv_moment = inv_inertia[0]
     else:
         axis = _symmetry_axis(inv_inertia)
-        if axis < 0:
-            rotate_free(q, angular_momentum, inv_inertia, dt)
-            return
-        inv_moment = spin_symmetric_top(q, angular_momentum, inv_inertia, axis, dt)
+        if rotors is None:
+            # TOPS_ONLY: axis >= 0 for every body (rotor_kinds of their moments)
+            inv_moment = spin_symmetric_top(q, angular_momentum, inv_inertia, axis, dt)
+        else:
+            if axis < 0:
+                rotate_free(q, angular_momentum, inv_inertia, dt)
+                return
+            inv_moment = spin_symmetric_top(q, angular_momentum, inv_inertia, axis, dt)
     rotate_spherical_top(q, angular_momentum, inv_moment, dt)
 
 
@@ -162,11 +193,11 @@ def _kick_row(velocity, angular_momentum, force, torque, inv_mass, gravity, dt_k
 
 @kernel(inline="always")
 def _drift_row(position, velocity, quaternion, angular_momentum, inv_inertia, inv_mass, dt,
-               b):
+               b, rotors):
     if inv_mass[b] != 0.0:  # frozen bodies stay put
         for k in range(3):
             position[b, k] += velocity[b, k] * dt
-        rotate_top(quaternion[b], angular_momentum[b], inv_inertia[b], dt)
+        rotate_top(quaternion[b], angular_momentum[b], inv_inertia[b], dt, rotors)
 
 
 @kernel
@@ -185,7 +216,7 @@ def drift_rotate(position, velocity, quaternion, angular_momentum, inv_inertia, 
     inv_mass == 0, stay put)."""
     for b in range(position.shape[0]):
         _drift_row(position, velocity, quaternion, angular_momentum, inv_inertia, inv_mass,
-                   dt, b)
+                   dt, b, ANY_ROTOR)
 
 
 @kernel(inline="always")
@@ -278,12 +309,14 @@ def predict_velocities(quaternion, velocity, angular_momentum, force, torque, in
 
 @kernel
 def first_half(n, position, velocity, quaternion, angular_momentum, force, torque,
-               inv_mass, inv_inertia, gravity, dt, velocity_out, angular_velocity_out):
+               inv_mass, inv_inertia, gravity, dt, velocity_out, angular_velocity_out,
+               rotors):
     """kick(dt/2), drift_rotate(dt) and predict_velocities(dt/2) of rows 0 .. n-1 in one
-    pass, each row's data touched once: the same arithmetic as the three loops."""
+    pass, each row's data touched once: the same arithmetic as the three loops. rotors:
+    rotor_kinds of the bodies' moments (TOPS_ONLY compiles no NO_SQUISH rotor)."""
     for b in range(n):
         _kick_row(velocity, angular_momentum, force, torque, inv_mass, gravity, 0.5 * dt, b)
         _drift_row(position, velocity, quaternion, angular_momentum, inv_inertia, inv_mass,
-                   dt, b)
+                   dt, b, rotors)
         _predict_row(quaternion, velocity, angular_momentum, force, torque, inv_mass,
                      inv_inertia, gravity, 0.5 * dt, velocity_out, angular_velocity_out, b)
