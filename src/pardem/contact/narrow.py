@@ -434,13 +434,34 @@ def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
     grad_j = work[6]
     hess_j = work[7:10]
     X_old = work[1]
-    G_i = own_value_grad_hess(p_i, X, exponent, grad_i, hess_i)
-    G_j = framed_value_grad_hess(p_j, o_ij, R_ij, X, exponent, g_own, h_own, grad_j, hess_j)
-    merit, worst = residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale)
-    if worst < tolerance:
-        return True, 0, lam, G_i, G_j
     predicted_step = PREDICTED_STEP_FACTOR * math.sqrt(tolerance)
-    for iteration in range(1, max_iterations + 1):
+    # One evaluation site for the start, every line-search trial and every accepted
+    # point (plain_midway_newton: the inlined evaluations set the compile time); halving
+    # is -1 at the start, else the trial's number (0: the full Newton step).
+    iteration = 0
+    halving = -1
+    alpha = 1.0
+    merit = 0.0
+    lam_old = du0 = du1 = du2 = dlam = 0.0
+    while True:
+        G_i = own_value_grad_hess(p_i, X, exponent, grad_i, hess_i)
+        G_j = framed_value_grad_hess(p_j, o_ij, R_ij, X, exponent, g_own, h_own, grad_j, hess_j)
+        new_merit, worst = residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale)
+        # Armijo test on |r|^2; the last halving is taken anyway to keep moving
+        if halving >= 0 and halving < LINE_SEARCH_HALVINGS and not new_merit <= (1.0 - 1e-4 * alpha) * merit:
+            alpha *= 0.5
+            halving += 1
+            X[0] = X_old[0] + alpha * scale * du0
+            X[1] = X_old[1] + alpha * scale * du1
+            X[2] = X_old[2] + alpha * scale * du2
+            lam = lam_old + alpha * dlam
+            continue
+        merit = new_merit
+        if worst < tolerance:
+            return True, iteration, lam, G_i, G_j
+        if iteration == max_iterations:
+            return False, max_iterations, lam, G_i, G_j
+        iteration += 1
         largest = fill_newton_system(grad_i, hess_i, grad_j, hess_j, G_i, G_j, lam, scale, 0.0, system)
         regularised = solve_bordered_4x4(system, largest) < SINGULAR_PIVOT
         if regularised:
@@ -479,22 +500,11 @@ def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
         X_old[2] = X[2]
         lam_old = lam
         alpha = 1.0
-        for halving in range(LINE_SEARCH_HALVINGS + 1):
-            X[0] = X_old[0] + alpha * scale * du0
-            X[1] = X_old[1] + alpha * scale * du1
-            X[2] = X_old[2] + alpha * scale * du2
-            lam = lam_old + alpha * dlam
-            G_i = own_value_grad_hess(p_i, X, exponent, grad_i, hess_i)
-            G_j = framed_value_grad_hess(p_j, o_ij, R_ij, X, exponent, g_own, h_own, grad_j, hess_j)
-            new_merit, worst = residual_norm2(grad_i, grad_j, G_i, G_j, lam, scale)
-            # Armijo test on |r|^2; the last halving is taken anyway to keep moving
-            if new_merit <= (1.0 - 1e-4 * alpha) * merit:
-                break
-            alpha *= 0.5
-        merit = new_merit
-        if worst < tolerance:
-            return True, iteration, lam, G_i, G_j
-    return False, max_iterations, lam, G_i, G_j
+        halving = 0
+        X[0] = X_old[0] + alpha * scale * du0
+        X[1] = X_old[1] + alpha * scale * du1
+        X[2] = X_old[2] + alpha * scale * du2
+        lam = lam_old + alpha * dlam
 
 
 # ------------------------------------------------- plain n1 = n2 pairs on scalars
@@ -639,16 +649,38 @@ def plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
     x = X[0]
     y = X[1]
     z = X[2]
-    r = plain_own(x, y, z, axes_i, n_i, exponent)
-    G_i, gi, hi = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
-    r = plain_framed(x, y, z, pose, axes_j, n_j, exponent)
-    G_j, gj, hj = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
-    merit, worst = plain_residual(gi, gj, G_i, G_j, lam, scale)
-    if worst < tolerance:
-        plain_store(X, x, y, z, gi, gj, work)
-        return True, 0, lam, G_i, G_j
     predicted_step = PREDICTED_STEP_FACTOR * math.sqrt(tolerance)
-    for iteration in range(1, max_iterations + 1):
+    # One evaluation site for the start, every line-search trial and every accepted
+    # point: the inlined evaluation is most of this kernel's compile time. halving is -1
+    # at the start, else the trial's number (0: the full Newton step).
+    iteration = 0
+    halving = -1
+    alpha = 1.0
+    merit = 0.0
+    x_old = y_old = z_old = lam_old = du0 = du1 = du2 = dlam = 0.0
+    while True:
+        r = plain_own(x, y, z, axes_i, n_i, exponent)
+        G_i, gi, hi = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
+        r = plain_framed(x, y, z, pose, axes_j, n_j, exponent)
+        G_j, gj, hj = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
+        new_merit, worst = plain_residual(gi, gj, G_i, G_j, lam, scale)
+        # Armijo test on |r|^2; the last halving is taken anyway to keep moving
+        if halving >= 0 and halving < LINE_SEARCH_HALVINGS and not new_merit <= (1.0 - 1e-4 * alpha) * merit:
+            alpha *= 0.5
+            halving += 1
+            x = x_old + alpha * scale * du0
+            y = y_old + alpha * scale * du1
+            z = z_old + alpha * scale * du2
+            lam = lam_old + alpha * dlam
+            continue
+        merit = new_merit
+        if worst < tolerance:
+            plain_store(X, x, y, z, gi, gj, work)
+            return True, iteration, lam, G_i, G_j
+        if iteration == max_iterations:
+            plain_store(X, x, y, z, gi, gj, work)
+            return False, max_iterations, lam, G_i, G_j
+        iteration += 1
         largest = plain_fill_system(gi, hi, gj, hj, G_i, G_j, lam, scale, 0.0, system)
         regularised = solve_bordered_4x4(system, largest) < SINGULAR_PIVOT
         if regularised:
@@ -685,25 +717,11 @@ def plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
         z_old = z
         lam_old = lam
         alpha = 1.0
-        for halving in range(LINE_SEARCH_HALVINGS + 1):
-            x = x_old + alpha * scale * du0
-            y = y_old + alpha * scale * du1
-            z = z_old + alpha * scale * du2
-            lam = lam_old + alpha * dlam
-            r = plain_own(x, y, z, axes_i, n_i, exponent)
-            G_i, gi, hi = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
-            r = plain_framed(x, y, z, pose, axes_j, n_j, exponent)
-            G_j, gj, hj = r[0], (r[1], r[2], r[3]), (r[4], r[5], r[6], r[7], r[8], r[9])
-            new_merit, worst = plain_residual(gi, gj, G_i, G_j, lam, scale)
-            if new_merit <= (1.0 - 1e-4 * alpha) * merit:
-                break
-            alpha *= 0.5
-        merit = new_merit
-        if worst < tolerance:
-            plain_store(X, x, y, z, gi, gj, work)
-            return True, iteration, lam, G_i, G_j
-    plain_store(X, x, y, z, gi, gj, work)
-    return False, max_iterations, lam, G_i, G_j
+        halving = 0
+        x = x_old + alpha * scale * du0
+        y = y_old + alpha * scale * du1
+        z = z_old + alpha * scale * du2
+        lam = lam_old + alpha * dlam
 
 
 @kernel(inline="always")
