@@ -129,9 +129,10 @@ def _warm_start(history_floats, history_ints, k, position_i, body_rot_i, midway,
                 extrapolate):
     """Pair k's warm start: the stored midway point (body i's frame) to world in midway,
     and the multiplier returned; both moved on by the last step's change when it is
-    known (WARM_WITH_RATE) and extrapolate is set. The linear extrapolation leaves a start error of second
-    order in the step, so a contact in steady motion converges in one Newton step
-    (benchmarks/README.md, "Extrapolated warm start"). No warm start: midway untouched."""
+    known (WARM_WITH_RATE) and extrapolate is set. The linear extrapolation leaves a
+    start error of second order in the step, so a contact in steady motion converges in
+    one Newton step (benchmarks/README.md, "Extrapolated warm start"). No warm start:
+    midway untouched. Columns 3-5 / 8-10 are history.MIDWAY / MIDWAY_RATE."""
     valid = history_ints[k, WARM_VALID]
     if valid == 0:
         return history_floats[k, LAMBDA]
@@ -260,8 +261,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                 elem_reach, elem_centred_sphere, solver_paths, use_gap, pair_e_star,
                 pair_interaction, history_floats, history_ints, extrapolate, tolerance,
-                max_iterations,
-                morph_steps, distance_min_blockiness, dt, clip_attraction,
+                max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
                 force, torque, stats, n_owned, with_tangential, with_rolling,
                 work, system, morph, scratch, queue, queued):
     """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
