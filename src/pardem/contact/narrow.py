@@ -971,9 +971,9 @@ SOME_GENERAL = False
 def solver_paths(elem_params: np.ndarray):
     """PLAIN_ONLY when every element of the table is_plain_separable, else SOME_GENERAL
     (numpy, for choosing a scene's kernels in Python)."""
-    p = np.asarray(elem_params).reshape(-1, 8)
-    plain = (p[:, 0] == p[:, 1]) & (p[:, 2] == p[:, 3]) & (p[:, 4] == p[:, 5]) & (p[:, 6] == p[:, 7])
-    return PLAIN_ONLY if bool(np.all(plain)) else SOME_GENERAL
+    rows = np.asarray(elem_params, dtype=np.float64).reshape(-1, 8)
+    # the kernel's own test, row by row: a table has one row per shape element, not per body
+    return PLAIN_ONLY if all(is_plain_separable(row) for row in rows) else SOME_GENERAL
 
 
 @kernel(inline="always")

@@ -172,14 +172,12 @@ def rotate_top(q, angular_momentum, inv_inertia, dt, rotors=ANY_ROTOR):
         inv_moment = inv_inertia[0]
     else:
         axis = _symmetry_axis(inv_inertia)
-        if rotors is None:
-            # TOPS_ONLY: axis >= 0 for every body (rotor_kinds of their moments)
-            inv_moment = spin_symmetric_top(q, angular_momentum, inv_inertia, axis, dt)
-        else:
+        # pruned for TOPS_ONLY, where axis >= 0 for every body (rotor_kinds of their moments)
+        if rotors is not None:
             if axis < 0:
                 rotate_free(q, angular_momentum, inv_inertia, dt)
                 return
-            inv_moment = spin_symmetric_top(q, angular_momentum, inv_inertia, axis, dt)
+        inv_moment = spin_symmetric_top(q, angular_momentum, inv_inertia, axis, dt)
     rotate_spherical_top(q, angular_momentum, inv_moment, dt)
 
 
