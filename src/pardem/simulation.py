@@ -8,6 +8,7 @@
 """
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass
@@ -17,10 +18,14 @@ import numpy as np
 
 from pardem.analysis.packing import bed_height, global_packing_fraction
 from pardem.analysis.rest import RestMonitor
+from pardem.compile_ahead import (SOLVER_JOB, STEP_JOB, Helper, argument_types,
+                                  enabled as compile_ahead_enabled, is_cached)
 from pardem.bodies import Bodies, make_bodies
 from pardem.contact.broad import element_pair_keys, expand_element_pairs, find_body_pairs
 from pardem.contact.history import ContactHistory, TOUCHING
-from pardem.contact.narrow import DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS, solver_paths
+from pardem.contact.obb import NO_AXIS, rounded_separating_axis
+from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
+                                   solve_element_pair_on, solver_entry_signature, solver_paths)
 from pardem.contact.walls import wall_candidates
 from pardem.dynamics.integrator import predict_velocities, rotor_kinds
 from pardem.dynamics.rotation import quat_multiply
@@ -37,7 +42,8 @@ from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, START_UNPACK,
-                             begin_step, scratch_arrays, select_advance, serial_ghosts)
+                             advance_general, begin_step, scratch_arrays, select_advance,
+                             serial_ghosts, wall_forces)
 from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
@@ -147,15 +153,25 @@ class Simulation:
     def __init__(self, scene: Scene, dt: float | None = None, comm=None):
         """comm: an mpi4py communicator for a decomposed run (None or one rank: serial)."""
         self._set_up(scene, dt)
-        everything = self._create_bodies()
-        lo, hi = domain_extent(scene, self._axis, everything.position,
-                               self.table.shape_bound_radius[everything.shape])
-        self.domain = Domain(comm, self._axis, lo, hi, self._halo, scene.file,
-                             self._ghost_reach)
-        owned = self.domain.keep_owned(everything.arrays())
-        self.bodies = Bodies.from_arrays(owned, len(owned["id"]))
-        self._predict()
-        self._rebuild()
+        helper = self._start_compile_ahead(comm)
+        try:
+            if helper:
+                helper.wait(SOLVER_JOB)  # insertion's overlap test calls the solver
+            everything = self._create_bodies()
+            lo, hi = domain_extent(scene, self._axis, everything.position,
+                                   self.table.shape_bound_radius[everything.shape])
+            self.domain = Domain(comm, self._axis, lo, hi, self._halo, scene.file,
+                                 self._ghost_reach)
+            owned = self.domain.keep_owned(everything.arrays())
+            self.bodies = Bodies.from_arrays(owned, len(owned["id"]))
+            self._predict()
+            self._rebuild()
+        except BaseException:
+            if helper:
+                helper.abandon()
+            raise
+        if helper:
+            helper.close()  # the step kernel is cached
         self._compute_forces()
 
     @classmethod
@@ -167,36 +183,49 @@ class Simulation:
         stored forces and predicted velocities spare a force evaluation."""
         sim = cls.__new__(cls)
         sim._set_up(scene, checkpoint.dt)
-        checkpoint.check_matches(sim.shape_names, sim.table.shape_volume, sim.material_names,
-                                 len(sim.walls))
+        helper = sim._start_compile_ahead(comm)
+        try:
+            sim._restore(scene, checkpoint, comm)
+        except BaseException:
+            if helper:
+                helper.abandon()
+            raise
+        if helper:
+            helper.close()
+        return sim
+
+    def _restore(self, scene: Scene, checkpoint: Checkpoint, comm) -> None:
+        """from_checkpoint after the set-up: domain, bodies, histories, lists, counters."""
+        checkpoint.check_matches(self.shape_names, self.table.shape_volume,
+                                 self.material_names, len(self.walls))
         stored = checkpoint.bodies
         bounds = checkpoint.slab_bounds
-        same_axis = checkpoint.axis == sim._axis
+        same_axis = checkpoint.axis == self._axis
         lo, hi = (bounds[0], bounds[-1]) if same_axis else domain_extent(
-            scene, sim._axis, stored["position_at_build"],
-            sim.table.shape_bound_radius[stored["shape"]])
-        sim.domain = Domain(comm, sim._axis, float(lo), float(hi), sim._halo, scene.file,
-                            sim._ghost_reach)
-        if same_axis and sim.domain.ranks == len(bounds) - 1:
-            sim.domain.decomposition = SlabDecomposition(sim._axis, bounds)
+            scene, self._axis, stored["position_at_build"],
+            self.table.shape_bound_radius[stored["shape"]])
+        self.domain = Domain(comm, self._axis, float(lo), float(hi), self._halo, scene.file,
+                             self._ghost_reach)
+        if same_axis and self.domain.ranks == len(bounds) - 1:
+            self.domain.decomposition = SlabDecomposition(self._axis, bounds)
         # Owners, ghosts and pairs as at the last build: from the positions then.
         # copies: the run must not write into the checkpoint (it may start another run)
         at_build = {name: np.array(values) for name, values in stored.items()}
         at_build["position"] = at_build["position_at_build"].copy()
-        owned = sim.domain.keep_owned(at_build)
-        sim.bodies = Bodies.from_arrays(owned, len(owned["id"]))
-        sim.pair_history = checkpoint.pair_history.involving(owned["id"], sides=2)
-        sim.wall_history = checkpoint.wall_history.involving(owned["id"], sides=1)
-        sim._rebuild()
-        rows = np.searchsorted(stored["id"], sim.bodies.id)  # stored rows are sorted by id
-        sim.bodies.position[:] = stored["position"][rows]
-        sim.step_index = checkpoint.step
-        sim.time = checkpoint.time
-        sim.stats.total_solver_failures = checkpoint.solver_failures if sim.domain.rank == 0 else 0
-        sim.stats.rebuilds = checkpoint.rebuilds
-        sim._peak_kinetic = checkpoint.peak_kinetic
-        sim._reference_energy = checkpoint.reference_energy
-        return sim
+        owned = self.domain.keep_owned(at_build)
+        self.bodies = Bodies.from_arrays(owned, len(owned["id"]))
+        self.pair_history = checkpoint.pair_history.involving(owned["id"], sides=2)
+        self.wall_history = checkpoint.wall_history.involving(owned["id"], sides=1)
+        self._rebuild()
+        rows = np.searchsorted(stored["id"], self.bodies.id)  # stored rows are sorted by id
+        self.bodies.position[:] = stored["position"][rows]
+        self.step_index = checkpoint.step
+        self.time = checkpoint.time
+        self.stats.total_solver_failures = (checkpoint.solver_failures
+                                            if self.domain.rank == 0 else 0)
+        self.stats.rebuilds = checkpoint.rebuilds
+        self._peak_kinetic = checkpoint.peak_kinetic
+        self._reference_energy = checkpoint.reference_energy
 
     def _set_up(self, scene: Scene, dt: float | None) -> None:
         """Everything but the bodies and the domain: tables, materials, walls, counters."""
@@ -251,6 +280,69 @@ class Simulation:
         self._ghost_reach = (largest_bound + self.skin) * (1.0 + GHOST_REACH_SLACK)
 
     # ------------------------------------------------------------------ set-up
+
+    def _start_compile_ahead(self, comm) -> Helper | None:
+        """At a cold start on one rank: a helper process that compiles the solver and the
+        step kernel while this process compiles the rest on a two-body copy of the scene
+        (pardem.compile_ahead). None when they are cached, on K ranks or switched off."""
+        if (comm is not None and comm.size > 1) or not compile_ahead_enabled():
+            return None
+        helper = None
+        try:
+            if self._advance is advance_general:
+                solver = solver_entry_signature(self._solver_paths, *self._scratch[:3])
+                if not is_cached(solve_element_pair_on, solver):
+                    helper = Helper()
+                    helper.send(SOLVER_JOB, solve_element_pair_on, solver)
+            two_bodies = self._two_body_copy()
+            step = argument_types((0, START_NEW) + two_bodies._kernel_args())
+            if not is_cached(self._advance, step):
+                helper = helper or Helper()
+                helper.send(STEP_JOB, self._advance, step)
+            if helper is None:
+                return None
+            helper.end_of_jobs()
+            # Kernels the helper's step kernel calls, compiled here before it gets to them
+            # (it finds them cached): the wall sweep and its batched laws; behind a solver,
+            # the first half and the box screen too (insertion calls that one as well).
+            bodies, elements, _, walls, settings, scratch, _ = two_bodies._kernel_args()
+            wall_forces(bodies, elements, walls, settings, scratch)
+            if SOLVER_JOB in helper.jobs:
+                begin_step(bodies, settings)
+                vector, rotation = np.zeros(3), np.eye(3)
+                rounded_separating_axis(elements[0][0], rotation, elements[0][0], rotation,
+                                        vector, np.int64(NO_AXIS), 0.0, vector)
+            # and what only this process needs: the predictions, the neighbour lists
+            two_bodies._predict()
+            two_bodies._rebuild()
+        except BaseException:
+            if helper:
+                helper.abandon()
+            raise
+        return helper
+
+    def _two_body_copy(self) -> Simulation:
+        """This simulation's tables and settings with two bodies of the first shape at one
+        point and state of their own: the kernels run on it have the run's argument
+        types (compile_ahead)."""
+        twin = copy.copy(self)
+        two = make_bodies(self.table, np.zeros(2, dtype=np.int64), np.ones(2),
+                          np.zeros(2, dtype=np.int64), np.zeros((2, 3)),
+                          np.tile([1.0, 0.0, 0.0, 0.0], (2, 1)), np.zeros((2, 3)),
+                          np.zeros((2, 3)))
+        twin.bodies = Bodies.from_arrays(two.arrays(), 2)
+        twin.domain = Domain(None, self._axis, -self._halo, self._halo, self._halo,
+                             self.scene.file, self._ghost_reach)
+        twin.pairs = np.empty((0, 4), dtype=np.int64)
+        twin.wall_candidates = np.empty((0, 3), dtype=np.int64)
+        twin.pair_history = ContactHistory.empty()
+        twin.wall_history = ContactHistory.empty()
+        twin._pair_stats, twin._wall_stats = new_stats(), new_stats()
+        twin.stats = StepStatistics(twin._pair_stats, twin._wall_stats)
+        twin.timings = dict.fromkeys(self.timings, 0.0)
+        twin._body_rot = np.empty((0, 3, 3))
+        twin._scratch = scratch_arrays()
+        return twin
 
     def _set_up_materials(self) -> None:
         scene = self.scene

@@ -70,6 +70,36 @@ def begin_step(bodies, settings):
 
 
 @kernel(inline="always")
+def _wall_forces(bodies, elements, walls, settings, scratch):
+    """The wall sweep of a force evaluation (forces.sweep._wall_sweep), after the pairs'."""
+    (n_owned, position, velocity, quaternion, angular_momentum, force, torque, inv_mass,
+     inv_inertia, body_mass, body_material, predicted_velocity, predicted_angular_velocity,
+     position_at_build, body_rot) = bodies
+    (elem_params, elem_offset, elem_rot, elem_equal_radius, elem_reach,
+     elem_centred_sphere, solver_paths) = elements
+    (wall_candidates, wall_history_floats, wall_history_ints, wall_point, wall_normal,
+     wall_e_star, wall_interaction, wall_stats) = walls
+    (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
+     with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
+     rotors) = settings
+    work, system, morph, pair_scratch, wall_scratch, queue, queued = scratch
+    _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
+                predicted_angular_velocity, body_mass, body_material, elem_params,
+                elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere, wall_point,
+                wall_normal, wall_e_star, wall_interaction, wall_history_floats,
+                wall_history_ints, dt, clip_attraction, force, torque, wall_stats,
+                with_tangential, with_rolling, wall_scratch, queue, queued)
+
+
+@kernel
+def wall_forces(bodies, elements, walls, settings, scratch):
+    """The wall sweep alone, as a force evaluation runs it (_wall_forces): compile_ahead
+    compiles it, with the batched laws it shares with the pair sweep, while a helper
+    process compiles the solver. Arguments as for the advance kernels."""
+    _wall_forces(bodies, elements, walls, settings, scratch)
+
+
+@kernel(inline="always")
 def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     """One force evaluation: zeroed forces and torques of every row (ghosts too: a
     ghost's are discarded), the bodies' rotation matrices (none when body_rot has no
@@ -114,12 +144,7 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
                     morph_steps, distance_min_blockiness, dt, clip_attraction, force,
                     torque, pair_stats, n_owned, with_tangential, with_rolling, work,
                     system, morph, pair_scratch, queue, queued)
-    _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
-                predicted_angular_velocity, body_mass, body_material, elem_params,
-                elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere, wall_point,
-                wall_normal, wall_e_star, wall_interaction, wall_history_floats,
-                wall_history_ints, dt, clip_attraction, force, torque, wall_stats,
-                with_tangential, with_rolling, wall_scratch, queue, queued)
+    _wall_forces(bodies, elements, walls, settings, scratch)
     return pair_stats[STAT_FAILURES]
 
 

@@ -976,6 +976,24 @@ def solver_paths(elem_params: np.ndarray):
     return PLAIN_ONLY if all(is_plain_separable(row) for row in rows) else SOME_GENERAL
 
 
+def solver_entry_signature(paths, work: np.ndarray, system: np.ndarray,
+                           morph: np.ndarray) -> tuple:
+    """The argument types solve_element_pair_on is compiled for: as solve_element_pair
+    calls it from the pair sweep and from insertion's overlap test (rows of C-contiguous
+    tables and workspaces, float64 scalars, int64 counts), with plain None for
+    PLAIN_ONLY. pardem.compile_ahead compiles the solver by it in a helper process;
+    tests/test_stepping.py's cold compiles find one signature per kernel, so it matches."""
+    from numba import typeof, types
+
+    vector = typeof(np.zeros(3))  # also a parameter row: float64[8], 1-d, C
+    matrix = typeof(np.zeros((3, 3)))
+    real, count = types.float64, types.int64
+    plain = types.none if paths is PLAIN_ONLY else types.boolean
+    return (plain, vector, vector, matrix, real, vector, vector, matrix, real, vector, real,
+            types.boolean, real, count, count, real, vector, vector, typeof(work),
+            typeof(system), typeof(morph))
+
+
 @kernel(inline="always")
 def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph, paths):
     """Contact of one element pair in world coordinates (solve_element_pair_on), on the
