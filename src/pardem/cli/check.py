@@ -6,14 +6,16 @@ particle count, the Rayleigh step, the step in use and why, and a memory estimat
 
     memory = bodies x BYTES_PER_BODY + elements x CONTACTS_PER_ELEMENT x BYTES_PER_CONTACT
 
-BYTES_PER_BODY counts the per-body state arrays of design.md ("Data"): id and shape
-(int64), position, velocity, angular velocity, angular momentum, force, torque
-(3 x float64 each) and the quaternion (4 x float64).  BYTES_PER_CONTACT counts one
-element pair in the neighbour list and contact history: the key (id_i, element_i, id_j,
-element_j; 4 x int64), the tangential spring, the warm-start midway point and the cached
-separating axis (3 x float64 each) and the multiplier (float64).  CONTACTS_PER_ELEMENT
-is half the ~12 neighbours of an element in a dense packing (each pair is stored once).
-Ghost copies add to this on each rank in proportion to the slab surface.
+BYTES_PER_BODY counts the per-body arrays of a run (pardem.bodies.Bodies): id, shape and
+material (int64); position, velocity, angular momentum, angular velocity, force, torque,
+the predicted velocities and the position at the last build (3 x float64 each); the
+quaternion (4), mass and 1 / mass (1 each), 1 / principal moments (3) and the rotation
+matrix of the step (9).  BYTES_PER_CONTACT counts one candidate element pair: its row of
+the pair list (4 x int64) and of the contact history (pardem.contact.history: a 2 x int64
+key, N_FLOAT float64 and N_INT int64 columns).  tests/cli/test_check.py checks both
+against a simulation's arrays.  CONTACTS_PER_ELEMENT is half the ~12 neighbours of an
+element in a dense packing (each pair is stored once).  Ghost copies add to this on each
+rank in proportion to the slab surface.
 """
 from __future__ import annotations
 
@@ -21,10 +23,11 @@ import argparse
 import math
 
 from pardem.cli.console import Console
+from pardem.contact.history import N_FLOAT, N_INT
 from pardem.scene import Scene, ShapeSpec, load_scene
 
-BYTES_PER_BODY = 2 * 8 + 6 * 3 * 8 + 4 * 8  # 192
-BYTES_PER_CONTACT = 4 * 8 + 3 * 3 * 8 + 8  # 112
+BYTES_PER_BODY = 3 * 8 + 9 * 3 * 8 + 4 * 8 + 2 * 8 + 3 * 8 + 9 * 8  # 384
+BYTES_PER_CONTACT = 4 * 8 + 2 * 8 + (N_FLOAT + N_INT) * 8  # 168
 CONTACTS_PER_ELEMENT = 6
 # One frame row of the output file (interface.md): id, shape, position, orientation,
 # velocity, angular velocity, rank.
