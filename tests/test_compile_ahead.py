@@ -103,14 +103,15 @@ RUN = """
 
 
 def test_a_cold_start_with_the_helper_runs_as_one_without_it(tmp_path):
-    """The same 3000 steps of 40 grains (n = 3.5: the general solver, whose entry the
-    helper compiles by solver_entry_signature with plain a bool; the plain grains' None
-    is checked by tests/test_stepping.py's cold compiles) from two empty caches, one
-    filled with the helper, one without it: the same state bit for bit, and every
-    kernel compiled once."""
+    """The same 3000 steps of 40 grains with n1 = 3.5, n2 = 2.5 (general elements: the
+    solver's `plain` is a bool, which the helper compiles by solver_entry_signature;
+    the plain grains' None is checked by tests/test_stepping.py's cold compiles) from two
+    empty caches, one filled with the helper, one without it: the same state bit for
+    bit, and every kernel compiled once (a general scene compiled the solver for a None
+    `plain` too before contact.narrow.plain_path)."""
     from pardem.jit import cached_signatures
 
-    script = RUN.format(scene=BED.format(n=3.5))
+    script = RUN.format(scene=BED.format(n=3.5).replace("[3.5, 3.5]", "[3.5, 2.5]"))
     with_helper = _python(script, tmp_path / "with")
     without = _python(script, tmp_path / "without", PARDEM_COMPILE_AHEAD="0")
     assert with_helper.returncode == 0, with_helper.stderr
@@ -122,6 +123,7 @@ def test_a_cold_start_with_the_helper_runs_as_one_without_it(tmp_path):
     for cache in ("with", "without"):
         signatures = cached_signatures(tmp_path / cache)
         assert any("solve_element_pair_on" in name for name in signatures)
+        assert any("narrow.midway_point_newton" in name for name in signatures)  # general
         assert not {name: s for name, s in signatures.items() if len(s) > 1}, cache
     assert set(cached_signatures(tmp_path / "with")) >= set(
         cached_signatures(tmp_path / "without"))

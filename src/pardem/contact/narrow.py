@@ -48,7 +48,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from pardem.jit import kernel
 from pardem.shapes.kernels import (plain_separable_grad, plain_separable_grad_hess, shape_function_grad,
@@ -999,10 +1000,28 @@ def solve_element_pair(p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tol
     """Contact of one element pair in world coordinates (solve_element_pair_on), on the
     plain scalar path when both elements are is_plain_separable; paths: PLAIN_ONLY or
     SOME_GENERAL (solver_paths of the element table)."""
+    return solve_element_pair_on(plain_path(paths, p_i, p_j), p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
+
+
+def plain_path(paths, p_i, p_j):
+    """solve_element_pair_on's `plain` for a pair: None under PLAIN_ONLY, else whether
+    both elements are is_plain_separable. In a kernel it is chosen by the type of
+    `paths` (the overload below): an `if paths is None` inside the inlined
+    solve_element_pair is not pruned for a bool `paths`, so a scene with general
+    elements compiled the solver for None as well (four kernels, ~15 s of a cold start)."""
     if paths is None:
-        return solve_element_pair_on(None, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
-    plain = is_plain_separable(p_i) and is_plain_separable(p_j)
-    return solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, tolerance, max_iterations, morph_steps, distance_min_blockiness, normal, point, work, system, morph)
+        return None
+    return bool(is_plain_separable(p_i) and is_plain_separable(p_j))
+
+
+@overload(plain_path, inline="always")
+def _plain_path_by_type(paths, p_i, p_j):
+    if isinstance(paths, types.NoneType):
+        return lambda paths, p_i, p_j: None
+
+    def per_pair(paths, p_i, p_j):
+        return is_plain_separable(p_i) and is_plain_separable(p_j)
+    return per_pair
 
 
 @kernel
