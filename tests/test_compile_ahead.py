@@ -89,11 +89,11 @@ def test_a_failing_helper_is_reported_in_one_line_and_this_process_goes_on(tmp_p
 
 
 RUN = """
-    import hashlib, sys
+    import hashlib
     import numpy as np
     from pardem.scene import parse_scene
     from pardem.simulation import Simulation
-    sim = Simulation(parse_scene(sys.argv[1] if len(sys.argv) > 1 else {scene!r}))
+    sim = Simulation(parse_scene({scene!r}), notify=print)
     sim.step(3000)
     b = sim.bodies
     state = np.concatenate([b.position.ravel(), b.quaternion.ravel(), b.velocity.ravel(),
@@ -110,6 +110,7 @@ def test_a_cold_start_with_the_helper_runs_as_one_without_it(tmp_path):
     bit, and every kernel compiled once (a general scene compiled the solver for a None
     `plain` too before contact.narrow.plain_path)."""
     from pardem.jit import cached_signatures
+    from pardem.simulation import COLD_START_NOTICE
 
     script = RUN.format(scene=BED.format(n=3.5).replace("[3.5, 3.5]", "[3.5, 2.5]"))
     with_helper = _python(script, tmp_path / "with")
@@ -117,9 +118,14 @@ def test_a_cold_start_with_the_helper_runs_as_one_without_it(tmp_path):
     assert with_helper.returncode == 0, with_helper.stderr
     assert without.returncode == 0, without.stderr
     assert with_helper.stderr == ""  # no helper failure reported
-    contacts, digest = with_helper.stdout.split()
+    notice, result = with_helper.stdout.strip().splitlines()
+    assert notice == COLD_START_NOTICE  # told that the set-up includes the compile
+    contacts, digest = result.split()
     assert int(contacts) > 0
     assert with_helper.stdout == without.stdout
+    warm = _python(script, tmp_path / "with")  # no compile, no notice, the same run
+    assert warm.returncode == 0, warm.stderr
+    assert warm.stdout.strip() == result
     for cache in ("with", "without"):
         signatures = cached_signatures(tmp_path / cache)
         assert any("solve_element_pair_on" in name for name in signatures)

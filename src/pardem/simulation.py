@@ -12,7 +12,7 @@ import copy
 import math
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -48,6 +48,9 @@ from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
     from pardem.io.checkpoint import Checkpoint
+
+COLD_START_NOTICE = ("pardem: compiling this kind of scene's kernels (a first run: "
+                     "they are cached for the next)")
 
 # Blow-up detection (documented in the README): a run stops with exit 1 when
 MAX_OVERLAP_FRACTION = 0.3   # an overlap exceeds this x the smaller equal-volume radius,
@@ -150,10 +153,13 @@ class StepStatistics:
 class Simulation:
     """One rank's share of a scene: bodies, walls, neighbour lists, contact history."""
 
-    def __init__(self, scene: Scene, dt: float | None = None, comm=None):
-        """comm: an mpi4py communicator for a decomposed run (None or one rank: serial)."""
+    def __init__(self, scene: Scene, dt: float | None = None, comm=None,
+                 notify: Callable[[str], None] | None = None):
+        """comm: an mpi4py communicator for a decomposed run (None or one rank: serial).
+        notify(line) is told, once, when the scene's kernels are not compiled yet (the
+        set-up then includes their compile)."""
         self._set_up(scene, dt)
-        helper = self._start_compile_ahead(comm)
+        helper = self._start_compile_ahead(comm, notify)
         try:
             if helper:
                 helper.wait(SOLVER_JOB)  # insertion's overlap test calls the solver
@@ -175,15 +181,17 @@ class Simulation:
         self._compute_forces()
 
     @classmethod
-    def from_checkpoint(cls, scene: Scene, checkpoint: Checkpoint, comm=None) -> Simulation:
+    def from_checkpoint(cls, scene: Scene, checkpoint: Checkpoint, comm=None,
+                        notify: Callable[[str], None] | None = None) -> Simulation:
         """The run a checkpoint (io.checkpoint.read_checkpoint) was taken of, on `comm`'s
         ranks (any number): equal slabs, or the stored ones when the rank count matches.
         Neighbour lists are rebuilt from the positions at the last build, so the pair
         list, and hence the continuation, is the uninterrupted run's bit for bit; the
-        stored forces and predicted velocities spare a force evaluation."""
+        stored forces and predicted velocities spare a force evaluation. notify: as for
+        the constructor."""
         sim = cls.__new__(cls)
         sim._set_up(scene, checkpoint.dt)
-        helper = sim._start_compile_ahead(comm)
+        helper = sim._start_compile_ahead(comm, notify)
         try:
             sim._restore(scene, checkpoint, comm)
         except BaseException:
@@ -281,15 +289,16 @@ class Simulation:
 
     # ------------------------------------------------------------------ set-up
 
-    def _start_compile_ahead(self, comm) -> Helper | None:
-        """At a cold start on one rank: a helper process that compiles the solver and the
-        step kernel while this process compiles the rest on a two-body copy of the scene
-        (pardem.compile_ahead). None when they are cached, on K ranks or switched off."""
-        if (comm is not None and comm.size > 1) or not compile_ahead_enabled():
-            return None
+    def _start_compile_ahead(self, comm, notify) -> Helper | None:
+        """At a cold start (the step kernel not cached): on one rank a helper process
+        that compiles the solver and the step kernel while this process compiles the rest
+        on a two-body copy of the scene (pardem.compile_ahead), and on any rank count
+        notify(COLD_START_NOTICE). None when the kernels are cached, on K ranks or with
+        the helper switched off."""
+        helper_allowed = (comm is None or comm.size == 1) and compile_ahead_enabled()
         helper = None
         try:
-            if self._advance is advance_general:
+            if helper_allowed and self._advance is advance_general:
                 solver = solver_entry_signature(self._solver_paths, *self._scratch[:3])
                 if not is_cached(solve_element_pair_on, solver):
                     helper = Helper()
@@ -297,8 +306,11 @@ class Simulation:
             two_bodies = self._two_body_copy()
             step = argument_types((0, START_NEW) + two_bodies._kernel_args())
             if not is_cached(self._advance, step):
-                helper = helper or Helper()
-                helper.send(STEP_JOB, self._advance, step)
+                if notify is not None:
+                    notify(COLD_START_NOTICE)
+                if helper_allowed:
+                    helper = helper or Helper()
+                    helper.send(STEP_JOB, self._advance, step)
             if helper is None:
                 return None
             helper.end_of_jobs()
@@ -768,11 +780,12 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
     say = console.info if console is not None else (lambda line: None)
     started = time.perf_counter()
     if restart is not None:
-        sim = Simulation.from_checkpoint(scene, read_checkpoint(restart), comm=comm)
+        sim = Simulation.from_checkpoint(scene, read_checkpoint(restart), comm=comm,
+                                         notify=say)
         say(f"pardem: restarting from {restart} at step {sim.step_index} "
             f"(t = {sim.time:.6g} s)")
     else:
-        sim = Simulation(scene, comm=comm)
+        sim = Simulation(scene, comm=comm, notify=say)
     steps = total_steps(scene, sim.dt)
     first_step = sim.step_index
     output_every = max(1, int(round(scene.simulation.output_every / sim.dt)))

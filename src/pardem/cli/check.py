@@ -76,7 +76,7 @@ def compile_kernels(scene: Scene, console: Console) -> None:
     from pardem.simulation import Simulation
 
     started = time.perf_counter()
-    Simulation(scene).step(1)
+    Simulation(scene, notify=console.info).step(1)
     console.info(f"kernels compiled and cached in {time.perf_counter() - started:.1f} s")
 
 
