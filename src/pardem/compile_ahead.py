@@ -12,14 +12,17 @@ scene's step kernel is not in the cache yet, `Simulation` starts a helper proces
 2. the step kernel (stepping.advance_general / advance_spheres), for the argument types
    of the run (taken from a two-body copy of the scene).
 
-Meanwhile this process compiles the kernels neither of those needs the helper for, by
-running them on the two-body copy (velocity predictions, neighbour lists, the first half
-of a step, the wall sweep with the batched contact laws), waits until the solver is
-cached, inserts the bodies (compiling the insertion around the cached solver) and waits
-for the step kernel before the first force evaluation. The helper then finds the first
-half and the wall sweep in the cache. Each kernel is compiled once, by one of the two
-processes, into the one cache; a kernel is the same machine code whoever compiled it, so
-a run is the same bit for bit with or without the helper.
+Meanwhile this process runs, on the two-body copy, the kernels the step kernel calls that
+the helper would otherwise compile itself: the wall sweep with the batched contact laws
+and, behind a solver, the first half and the box screen (stepping.wall_forces,
+begin_step, contact.obb.rounded_separating_axis); then the velocity predictions and the
+neighbour lists. It waits until the solver is cached, inserts the bodies (compiling the
+insertion around the cached solver) and waits for the step kernel before its first force
+evaluation. Each kernel is compiled once, by one of the two processes, into the one
+cache; a kernel is the same machine code whoever compiled it, so a run is the same bit
+for bit with or without the helper (tests/test_compile_ahead.py). For the default scene
+the two processes end within a second of each other (benchmarks/README.md, "Two
+processes at a cold start").
 
 The helper is an optimisation only: if it cannot start, fails or takes longer than
 HELPER_TIMEOUT, this process compiles whatever is missing itself, as it always did.
