@@ -18,14 +18,14 @@ import numpy as np
 
 from pardem.analysis.packing import bed_height, global_packing_fraction
 from pardem.analysis.rest import RestMonitor
+from pardem.bodies import Bodies, make_bodies
 from pardem.compile_ahead import (SOLVER_JOB, STEP_JOB, Helper, argument_types,
                                   enabled as compile_ahead_enabled, is_cached)
-from pardem.bodies import Bodies, make_bodies
 from pardem.contact.broad import element_pair_keys, expand_element_pairs, find_body_pairs
 from pardem.contact.history import ContactHistory, TOUCHING
-from pardem.contact.obb import NO_AXIS, rounded_separating_axis
 from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
                                    solve_element_pair_on, solver_entry_signature, solver_paths)
+from pardem.contact.obb import NO_AXIS, rounded_separating_axis
 from pardem.contact.walls import wall_candidates
 from pardem.dynamics.integrator import predict_velocities, rotor_kinds
 from pardem.dynamics.rotation import quat_multiply
@@ -191,6 +191,8 @@ class Simulation:
         the constructor."""
         sim = cls.__new__(cls)
         sim._set_up(scene, checkpoint.dt)
+        checkpoint.check_matches(sim.shape_names, sim.table.shape_volume,
+                                 sim.material_names, len(sim.walls))
         helper = sim._start_compile_ahead(comm, notify)
         try:
             sim._restore(scene, checkpoint, comm)
@@ -203,9 +205,8 @@ class Simulation:
         return sim
 
     def _restore(self, scene: Scene, checkpoint: Checkpoint, comm) -> None:
-        """from_checkpoint after the set-up: domain, bodies, histories, lists, counters."""
-        checkpoint.check_matches(self.shape_names, self.table.shape_volume,
-                                 self.material_names, len(self.walls))
+        """from_checkpoint after the set-up and the match check: domain, bodies,
+        histories, lists, counters."""
         stored = checkpoint.bodies
         bounds = checkpoint.slab_bounds
         same_axis = checkpoint.axis == self._axis
