@@ -169,8 +169,11 @@ class Helper:
         """The next job name the helper printed; at its end or the timeout, stopped."""
         while b"\n" not in self._buffer:
             left = self._deadline - time.monotonic()
-            ready = left > 0 and select.select([self._process.stdout], [], [], left)[0]
-            chunk = os.read(self._process.stdout.fileno(), 4096) if ready else b""
+            try:  # select on a pipe is POSIX: elsewhere the helper reads as stopped
+                ready = left > 0 and select.select([self._process.stdout], [], [], left)[0]
+                chunk = os.read(self._process.stdout.fileno(), 4096) if ready else b""
+            except (OSError, ValueError):
+                ready, chunk = False, b""  # and the helper is stopped below
             if not chunk:
                 self._stopped = True
                 if not ready:
