@@ -305,7 +305,8 @@ class Simulation:
                     helper = Helper()
                     helper.send(SOLVER_JOB, solve_element_pair_on, solver)
             two_bodies = self._two_body_copy()
-            step = argument_types((0, START_NEW) + two_bodies._kernel_args())
+            args = two_bodies._kernel_args()
+            step = argument_types((0, START_NEW) + args)
             if not is_cached(self._advance, step):
                 if notify is not None:
                     notify(COLD_START_NOTICE)
@@ -318,7 +319,7 @@ class Simulation:
             # Kernels the helper's step kernel calls, compiled here before it gets to them
             # (it finds them cached): the wall sweep and its batched laws; behind a solver,
             # the first half and the box screen too (insertion calls that one as well).
-            bodies, elements, _, walls, settings, scratch, _ = two_bodies._kernel_args()
+            bodies, elements, _, walls, settings, scratch, _ = args
             wall_forces(bodies, elements, walls, settings, scratch)
             if SOLVER_JOB in helper.jobs:
                 begin_step(bodies, settings)

@@ -71,7 +71,8 @@ def begin_step(bodies, settings):
 
 @kernel(inline="always")
 def _wall_forces(bodies, elements, walls, settings, scratch):
-    """The wall sweep of a force evaluation (forces.sweep._wall_sweep), after the pairs'."""
+    """The wall sweep of a force evaluation (forces.sweep._wall_sweep) on fresh wall
+    counters, after the pairs'."""
     (n_owned, position, velocity, quaternion, angular_momentum, force, torque, inv_mass,
      inv_inertia, body_mass, body_material, predicted_velocity, predicted_angular_velocity,
      position_at_build, body_rot) = bodies
@@ -83,6 +84,7 @@ def _wall_forces(bodies, elements, walls, settings, scratch):
      with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
      rotors) = settings
     work, system, morph, pair_scratch, wall_scratch, queue, queued = scratch
+    reset_stats(wall_stats)
     _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
                 predicted_angular_velocity, body_mass, body_material, elem_params,
                 elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere, wall_point,
@@ -112,8 +114,6 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
      elem_centred_sphere, solver_paths) = elements
     (pairs, pair_history_floats, pair_history_ints, pair_e_star, pair_interaction, use_gap,
      pair_stats, extrapolate) = pair_list
-    (wall_candidates, wall_history_floats, wall_history_ints, wall_point, wall_normal,
-     wall_e_star, wall_interaction, wall_stats) = walls
     (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
      with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
      rotors) = settings
@@ -125,7 +125,6 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     if body_rot.shape[0]:
         quats_to_matrices(quaternion, body_rot)
     reset_stats(pair_stats)
-    reset_stats(wall_stats)
     if spheres:
         _sphere_pair_sweep(pairs, position, body_rot, predicted_velocity,
                            predicted_angular_velocity, body_mass, body_material, elem_params,

@@ -48,7 +48,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, types
+from numba import njit, typeof, types
 from numba.extending import overload
 
 from pardem.jit import kernel
@@ -984,8 +984,6 @@ def solver_entry_signature(paths, work: np.ndarray, system: np.ndarray,
     tables and workspaces, float64 scalars, int64 counts), with plain None for
     PLAIN_ONLY. pardem.compile_ahead compiles the solver by it in a helper process;
     tests/test_stepping.py's cold compiles find one signature per kernel, so it matches."""
-    from numba import typeof, types
-
     vector = typeof(np.zeros(3))  # also a parameter row: float64[8], 1-d, C
     matrix = typeof(np.zeros((3, 3)))
     real, count = types.float64, types.int64
