@@ -37,6 +37,43 @@ def test_something_that_is_not_a_numba_kernel_reads_as_cached():
     assert compile_ahead.is_cached(lambda: None, ())
 
 
+def test_never_compiled_reads_the_cache_index(tmp_path):
+    """True while no kernel of the list has an index file in the cache (what lets a
+    helper start before the set-up), False once one has; no Numba kernel reads False."""
+    result = _python("""
+        import numpy as np
+        from pardem.compile_ahead import never_compiled
+        from pardem.dynamics.rotation import quat_multiply, quat_rotate
+        assert never_compiled(quat_multiply, quat_rotate)
+        quat_rotate(np.array([1.0, 0.0, 0.0, 0.0]), np.ones(3), np.zeros(3))
+        assert not never_compiled(quat_multiply, quat_rotate)
+        assert never_compiled(quat_multiply)
+        assert not never_compiled(lambda: None)
+        print("ok")
+    """, tmp_path / "numba")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "ok"
+
+
+def test_a_helper_started_early_is_stopped_silently_when_nothing_is_left_to_compile(
+        monkeypatch):
+    """Simulation starts a helper before its set-up when no step kernel was ever
+    cached (simulation.early_helper); if every kernel then turns out cached, the helper
+    is stopped without a word and no helper is kept."""
+    import pardem.simulation as simulation
+    from pardem.compile_ahead import Helper
+    from pardem.scene import parse_scene
+
+    monkeypatch.setattr(simulation, "is_cached", lambda dispatcher, signature: True)
+    sim = simulation.Simulation.__new__(simulation.Simulation)
+    sim._set_up(parse_scene(BED.format(n=4.0)), None)
+    early = Helper()
+    notices = []
+    assert sim._start_compile_ahead(None, notices.append, early) is None
+    assert early._process.poll() is not None  # killed, not left running
+    assert notices == []  # a cached step kernel: no cold-start notice
+
+
 def test_the_helper_caches_a_kernel_for_this_process(tmp_path):
     result = _python("""
         import numpy as np

@@ -83,6 +83,17 @@ def is_cached(dispatcher, signature: tuple) -> bool:
         return True
 
 
+def never_compiled(*dispatchers) -> bool:
+    """True when none of these kernels has an index file in its Numba cache: nothing was
+    ever compiled for them there (a first run, or a new version of the source). Cheap
+    enough to ask before the scene's set-up, so that a helper can start while the set-up
+    runs. A Numba whose internals differ reads False."""
+    try:
+        return not any(os.path.exists(d._cache._cache_file._index_path) for d in dispatchers)
+    except Exception:  # noqa: BLE001 - any surprise means: do not start a helper early
+        return False
+
+
 class Helper:
     """A helper process compiling jobs (name, kernel, signature) in the order sent.
 
@@ -193,6 +204,8 @@ class Helper:
 
 def _serve() -> None:
     """The helper: compile each job read from stdin, then print its name."""
+    # the jobs' kernels live here: imported while a helper started early waits for them
+    importlib.import_module("pardem.stepping")
     source = sys.stdin.buffer
     while True:
         job = pickle.load(source)

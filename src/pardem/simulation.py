@@ -20,7 +20,8 @@ from pardem.analysis.packing import bed_height, global_packing_fraction
 from pardem.analysis.rest import RestMonitor
 from pardem.bodies import Bodies, make_bodies
 from pardem.compile_ahead import (SOLVER_JOB, STEP_JOB, Helper, argument_types,
-                                  enabled as compile_ahead_enabled, is_cached)
+                                  enabled as compile_ahead_enabled, is_cached,
+                                  never_compiled)
 from pardem.contact.broad import element_pair_keys, expand_element_pairs, find_body_pairs
 from pardem.contact.history import ContactHistory, TOUCHING
 from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
@@ -35,14 +36,15 @@ from pardem.forces.effective import effective_modulus, slip_ratio
 from pardem.forces.normal import CLIP_NORMAL_FORCE
 from pardem.forces.sweep import (STAT_CONTACTS, STAT_ELASTIC_ENERGY, STAT_FAILURES,
                                  STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO, STAT_SOLVES,
-                                 STAT_WORST_I, STAT_WORST_J, new_stats)
+                                 STAT_WORST_I, STAT_WORST_J, _flush_pairs, new_stats)
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
 from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, START_UNPACK,
-                             advance_general, begin_step, scratch_arrays, select_advance,
+                             advance_general, advance_spheres, begin_step, scratch_arrays,
+                             select_advance,
                              serial_ghosts, wall_forces)
 from pardem.shapes.table import ShapeTable, kernel_array
 
@@ -60,6 +62,29 @@ CHECK_EVERY = 100            # steps between the NaN and energy checks
 # K ranks: a body is a ghost of the slabs within its bounding radius + the largest one +
 # the skin (what the pair test needs), times 1 + this, as the two tests round differently
 GHOST_REACH_SLACK = 1e-9
+
+
+def early_helper(comm) -> Helper | None:
+    """A compile helper started before the set-up, when neither step kernel was ever
+    compiled into the cache (compile_ahead.never_compiled): its own start (~1.5 s of
+    interpreter and imports) then overlaps the set-up instead of delaying the solver.
+    None otherwise; Simulation._start_compile_ahead then starts one if it must."""
+    if ((comm is None or comm.size == 1) and compile_ahead_enabled()
+            and never_compiled(advance_general, advance_spheres)):
+        return Helper()
+    return None
+
+
+def _compile_pair_laws(bodies: tuple, elements: tuple, pair_list: tuple, settings: tuple,
+                       scratch: tuple) -> None:
+    """forces.sweep._flush_pairs called on an empty queue with the arguments the pair
+    sweep passes it (the advance kernels' tuples, stepping): it is compiled here, for the
+    step kernel's types, while the helper compiles the solver."""
+    force, torque, predicted_angular_velocity = bodies[5], bodies[6], bodies[12]
+    queue, queued = scratch[5], scratch[6]
+    _flush_pairs(queue, queued, np.int64(0), pair_list[0], predicted_angular_velocity,
+                 elements[3], pair_list[1], settings[8], settings[6], force, torque,
+                 pair_list[6], bodies[0], settings[4], settings[5])
 
 
 @dataclass(frozen=True)
@@ -158,8 +183,14 @@ class Simulation:
         """comm: an mpi4py communicator for a decomposed run (None or one rank: serial).
         notify(line) is told, once, when the scene's kernels are not compiled yet (the
         set-up then includes their compile)."""
-        self._set_up(scene, dt)
-        helper = self._start_compile_ahead(comm, notify)
+        helper = early_helper(comm)
+        try:
+            self._set_up(scene, dt)
+        except BaseException:
+            if helper:
+                helper.abandon()
+            raise
+        helper = self._start_compile_ahead(comm, notify, helper)
         try:
             if helper:
                 helper.wait(SOLVER_JOB)  # insertion's overlap test calls the solver
@@ -190,10 +221,16 @@ class Simulation:
         stored forces and predicted velocities spare a force evaluation. notify: as for
         the constructor."""
         sim = cls.__new__(cls)
-        sim._set_up(scene, checkpoint.dt)
-        checkpoint.check_matches(sim.shape_names, sim.table.shape_volume,
-                                 sim.material_names, len(sim.walls))
-        helper = sim._start_compile_ahead(comm, notify)
+        helper = early_helper(comm)
+        try:
+            sim._set_up(scene, checkpoint.dt)
+            checkpoint.check_matches(sim.shape_names, sim.table.shape_volume,
+                                     sim.material_names, len(sim.walls))
+        except BaseException:
+            if helper:
+                helper.abandon()
+            raise
+        helper = sim._start_compile_ahead(comm, notify, helper)
         try:
             sim._restore(scene, checkpoint, comm)
         except BaseException:
@@ -290,19 +327,19 @@ class Simulation:
 
     # ------------------------------------------------------------------ set-up
 
-    def _start_compile_ahead(self, comm, notify) -> Helper | None:
+    def _start_compile_ahead(self, comm, notify, helper: Helper | None) -> Helper | None:
         """At a cold start (the step kernel not cached): on one rank a helper process
         that compiles the solver and the step kernel while this process compiles the rest
         on a two-body copy of the scene (pardem.compile_ahead), and on any rank count
-        notify(COLD_START_NOTICE). None when the kernels are cached, on K ranks or with
-        the helper switched off."""
+        notify(COLD_START_NOTICE). `helper`: one started before the set-up
+        (early_helper), or None. Returns None when the kernels are cached, on K ranks or
+        with the helper switched off."""
         helper_allowed = (comm is None or comm.size == 1) and compile_ahead_enabled()
-        helper = None
         try:
             if helper_allowed and self._advance is advance_general:
                 solver = solver_entry_signature(self._solver_paths, *self._scratch[:3])
                 if not is_cached(solve_element_pair_on, solver):
-                    helper = Helper()
+                    helper = helper or Helper()
                     helper.send(SOLVER_JOB, solve_element_pair_on, solver)
             two_bodies = self._two_body_copy()
             args = two_bodies._kernel_args()
@@ -315,14 +352,19 @@ class Simulation:
                     helper.send(STEP_JOB, self._advance, step)
             if helper is None:
                 return None
+            if not helper.jobs:  # started early, yet everything is cached
+                helper.abandon()
+                return None
             helper.end_of_jobs()
             # Kernels the helper's step kernel calls, compiled here before it gets to them
             # (it finds them cached): the wall sweep and its batched laws; behind a solver,
-            # the first half and the box screen too (insertion calls that one as well).
+            # the first half, the pair laws' flush and the box screen too (insertion calls
+            # that one as well).
             bodies, elements, _, walls, settings, scratch, _ = args
             wall_forces(bodies, elements, walls, settings, scratch)
             if SOLVER_JOB in helper.jobs:
                 begin_step(bodies, settings)
+                _compile_pair_laws(bodies, elements, args[2], settings, scratch)
                 vector, rotation = np.zeros(3), np.eye(3)
                 rounded_separating_axis(elements[0][0], rotation, elements[0][0], rotation,
                                         vector, np.int64(NO_AXIS), 0.0, vector)
@@ -491,7 +533,7 @@ class Simulation:
             return np.empty((0, 3), dtype=np.int64), np.empty((0, 2), dtype=np.int64)
         n = b.n_owned
         return wall_candidates(b.position[:n], bound[:n], b.id[:n],
-                               b.shape[:n], self.elements.shape_elem_start,
+                               np.argsort(b.id[:n], kind="stable"), b.shape[:n], self.elements.shape_elem_start,
                                self.wall_point, self.wall_normal, float(self.skin))
 
     # ------------------------------------------------------------------ forces

@@ -118,8 +118,8 @@ def test_wall_candidates_are_every_element_of_every_body_near_a_wall_in_key_orde
     shape_elem_start = np.array([0, 1, 4, 6], dtype=np.int64)
     wall_point, wall_normal = box_walls(np.zeros(3), np.ones(3))
     skin = 0.02
-    candidates, keys = wall_candidates(position, bound, ids, shape, shape_elem_start,
-                                       wall_point, wall_normal, skin)
+    candidates, keys = wall_candidates(position, bound, ids, np.argsort(ids), shape,
+                                       shape_elem_start, wall_point, wall_normal, skin)
     expected = []
     for b in range(n):
         for w in range(len(wall_point)):

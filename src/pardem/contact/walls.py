@@ -107,12 +107,14 @@ def box_walls(lo, hi, open_top: bool = False) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True)
-def wall_candidates(position, bound_radius, global_id, body_shape, shape_elem_start,
+def wall_candidates(position, bound_radius, global_id, id_order, body_shape, shape_elem_start,
                     wall_point, wall_normal, skin):
     """(row, element, wall) of every element of a body whose bounding sphere is within
     `skin` of a wall, and its history key [id << ELEMENT_BITS | local element, wall],
-    in key order (rows are taken in id order, then elements, then walls, so no sort
-    follows). Rows are the owned bodies: walls act on each body on its owner's rank."""
+    in key order (rows are taken in id order, id_order = argsort(global_id), then
+    elements, then walls, so no sort follows). Rows are the owned bodies: walls act on
+    each body on its owner's rank. The caller sorts in NumPy: a sort compiled here cost
+    ~3 s of every cold start."""
     n = position.shape[0]
     walls = wall_point.shape[0]
     near = np.zeros((n, walls), dtype=np.bool_)
@@ -129,7 +131,7 @@ def wall_candidates(position, bound_radius, global_id, body_shape, shape_elem_st
     candidates = np.empty((count, 3), dtype=np.int64)
     keys = np.empty((count, 2), dtype=np.int64)
     k = 0
-    for b in np.argsort(global_id):
+    for b in id_order:
         first = shape_elem_start[body_shape[b]]
         for local in range(shape_elem_start[body_shape[b] + 1] - first):
             for w in range(walls):
