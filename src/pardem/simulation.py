@@ -832,6 +832,9 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
         sim = Simulation(scene, comm=comm, notify=say)
     steps = total_steps(scene, sim.dt)
     first_step = sim.step_index
+    if restart is not None and first_step >= steps:
+        say(f"pardem: the checkpoint is at step {first_step}, the scene's end is step "
+            f"{steps}: nothing is left to run (raise the scene's t_end or steps to go on)")
     output_every = max(1, int(round(scene.simulation.output_every / sim.dt)))
     balance_every = (int(round(scene.simulation.balance_every / sim.dt))
                      if scene.simulation.balance_every > 0 and comm.size > 1 else 0)
@@ -843,7 +846,9 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
         f"{len(sim.walls)} wall(s); dt = {sim.dt:.4g} s, {steps} steps, a frame every "
         f"{output_every} steps -> {out}; {comm.size} rank(s), slabs along "
         f"{scene.simulation.decomposition_axis}; set-up {time.perf_counter() - started:.1f} s")
-    progress = Progress(steps, enabled=console is not None and console.verbosity > 0
+    # a restart's rate and ETA count the steps run here, not those before the checkpoint
+    progress = Progress(steps, start_step=first_step,
+                        enabled=console is not None and console.verbosity > 0
                         and comm.rank == 0)
     cost_at_frame = sim.timings["forces"]
     imbalance = 1.0

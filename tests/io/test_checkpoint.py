@@ -228,6 +228,30 @@ run(load_scene({str(scene_file)!r}), {str(tmp_path / 'killed.h5')!r})
     assert read_checkpoint(tmp_path / "resumed.restart.h5").step == 3000
 
 
+def test_a_restarted_run_reports_the_rate_of_its_own_steps(tmp_path, monkeypatch):
+    """The progress line of a run restarted at step 1500 counts from step 1500: its
+    steps/s and ETA are not inflated by the steps before the checkpoint."""
+    import pardem.cli.progress as progress
+    import pardem.simulation as simulation
+    from pardem.cli.console import Console
+
+    scene = parse_scene(BED)
+    reference = Simulation(scene)
+    reference.step(FIRST_LEG)
+    write_checkpoint(tmp_path / "bed.restart.h5", reference)
+    started_at = []
+    real_progress = progress.Progress
+
+    def recording_progress(total, start_step=0, **options):
+        started_at.append(start_step)
+        return real_progress(total, start_step=start_step, **options)
+
+    monkeypatch.setattr(progress, "Progress", recording_progress)
+    simulation.run(scene, str(tmp_path / "resumed.h5"), str(tmp_path / "bed.restart.h5"),
+                   Console(verbosity=0, is_root=True))
+    assert started_at == [FIRST_LEG]
+
+
 def test_bad_restart_files_are_refused_with_one_line(tmp_path):
     scene_file = tmp_path / "bed.toml"
     scene_file.write_text(BED)

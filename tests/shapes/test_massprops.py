@@ -125,6 +125,22 @@ def test_poly_with_equal_sides_is_the_plain_superquadric():
     assert poly.bounding_radius == pytest.approx(plain.bounding_radius, rel=1e-12)
 
 
+def test_a_symmetric_axis_has_its_centroid_coordinate_and_products_exactly_zero():
+    """By symmetry, not to roundoff: a plain superquadric's centroid is the origin and
+    its inertia diagonal (`pardem check` printed a sphere's centroid as 2.4e-20 m), and a
+    poly-superquadric asymmetric along x only keeps y = z = 0."""
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        a, b, c = rng.uniform(1e-4, 1e-2, 3)
+        n1, n2 = rng.uniform(2.0, 10.0, 2)
+        plain = Superquadric(a, b, c, n1, n2)
+        assert plain.centroid.tolist() == [0.0, 0.0, 0.0]
+        inertia = plain.inertia
+        assert inertia[0, 1] == inertia[0, 2] == inertia[1, 2] == 0.0
+        poly = PolySuperquadric(plus=(a, b, c), minus=(0.6 * a, b, c), n1=n1, n2=n2)
+        assert poly.centroid[0] > 0.0 and poly.centroid[1:].tolist() == [0.0, 0.0]
+
+
 ASYMMETRIC_POLY = PolySuperquadric(plus=(1.3, 0.8, 0.6), minus=(0.7, 1.1, 0.9), n1=3.0, n2=5.0)
 
 

@@ -59,13 +59,21 @@ def monomial_moment(params: np.ndarray, i: int, j: int, k: int) -> float:
 
     Sum over the eight octants (physics.md): in octant (sx, sy, sz) the integral is
     sx^i sy^j sz^k times the first-octant moment with that octant's semi-axes.
+    Summed axis by axis (z innermost, then y, then x), so that a moment odd in an axis
+    whose two semi-axes are equal cancels exactly: a plain superquadric's centroid is
+    0, not roundoff.
     """
     n1, n2 = float(params[6]), float(params[7])
     total = 0.0
-    for signs in OCTANT_SIGNS:
-        a, b, c = octant_semi_axes(params, signs)
-        sign = signs[0] ** i * signs[1] ** j * signs[2] ** k
-        total += sign * octant_moment(a, b, c, n1, n2, i, j, k)
+    for sx in (1.0, -1.0):
+        over_y = 0.0
+        for sy in (1.0, -1.0):
+            over_z = 0.0
+            for sz in (1.0, -1.0):
+                a, b, c = octant_semi_axes(params, (sx, sy, sz))
+                over_z += sz**k * octant_moment(a, b, c, n1, n2, i, j, k)
+            over_y += sy**j * over_z
+        total += sx**i * over_y
     return total
 
 
