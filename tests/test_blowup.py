@@ -3,7 +3,7 @@ the particles (exit 1 through the CLI), on every rank at once."""
 import numpy as np
 import pytest
 
-from pardem.errors import RunError
+from pardem.errors import InputError, RunError
 from pardem.scene import parse_scene
 from pardem.simulation import Simulation
 
@@ -31,6 +31,26 @@ def test_overlap_beyond_the_limit_stops_the_run_naming_both_particles():
     sim = Simulation(parse_scene(HEAD_ON.format(dt=2e-4, g=0.0, v=5.0)))
     with pytest.raises(RunError, match=r"blow-up at step \d+ .*overlap of particles 0 and 1"):
         sim.step(20)
+
+
+def test_explicit_particles_that_start_overlapping_are_bad_input():
+    """An overlap beyond the limit at the set-up is the scene's positions, not the time
+    step: exit 2 (InputError) naming the later particle's position and what it
+    overlaps, a particle or a wall; an overlap within the limit is accepted."""
+    deep = HEAD_ON.format(dt=1e-6, g=0.0, v=0.0).replace("0.0056", "0.003")
+    with pytest.raises(InputError) as caught:
+        Simulation(parse_scene(deep))
+    assert caught.value.key == "particles[1].position"
+    assert caught.value.message.startswith("overlaps particle 0 by 0.80 x the smaller")
+    on_floor = HEAD_ON.format(dt=1e-6, g=0.0, v=0.0).replace("0.0056", "0.02") + (
+        "[container]\nbox = [[-0.01, -0.01, -0.0015], [0.03, 0.01, 0.01]]\n")
+    with pytest.raises(InputError) as caught:
+        Simulation(parse_scene(on_floor))
+    assert caught.value.key == "particles[0].position"
+    assert caught.value.message.startswith(
+        "overlaps the wall through [-0.01, -0.01, -0.0015] with normal [0.0, 0.0, 1.0] by 0.40 x")
+    shallow = HEAD_ON.format(dt=1e-6, g=0.0, v=0.0).replace("0.0056", "0.0045")
+    Simulation(parse_scene(shallow))  # 0.2 x: pushed apart by the run, not refused
 
 
 def test_non_finite_state_stops_the_run_naming_the_particle():
@@ -64,6 +84,17 @@ def test_blow_up_on_one_rank_stops_every_rank():
     sim = Simulation(parse_scene(text), comm=MPI.COMM_WORLD)
     with pytest.raises(RunError, match="overlap of particles 0 and 1"):
         sim.step(40)
+
+
+@pytest.mark.mpi(min_size=2)
+def test_a_starting_overlap_is_refused_on_every_rank():
+    from mpi4py import MPI
+
+    text = HEAD_ON.format(dt=1e-6, g=0.0, v=0.0).replace("0.0056", "0.003").replace(
+        "steps = 1", 'steps = 1\ndecomposition_axis = "x"')
+    text += "\n[container]\nbox = [[-0.05, -0.01, -0.01], [0.06, 0.01, 0.01]]\n"
+    with pytest.raises(InputError, match="overlaps particle 0 by 0.80 x"):
+        Simulation(parse_scene(text), comm=MPI.COMM_WORLD)
 
 
 @pytest.mark.mpi(min_size=2)

@@ -31,7 +31,7 @@ from pardem.contact.walls import wall_candidates
 from pardem.dynamics.integrator import predict_velocities, rotor_kinds
 from pardem.dynamics.rotation import quat_multiply
 from pardem.dynamics.timestep import choose_time_step
-from pardem.errors import RunError
+from pardem.errors import InputError, RunError
 from pardem.forces.effective import effective_modulus, slip_ratio
 from pardem.forces.normal import CLIP_NORMAL_FORCE
 from pardem.forces.sweep import (STAT_CONTACTS, STAT_ELASTIC_ENERGY, STAT_FAILURES,
@@ -209,7 +209,10 @@ class Simulation:
             raise
         if helper:
             helper.close()  # the step kernel is cached
+        self._starting = True
         self._compute_forces()
+        self._starting = False
+        self._refuse_initial_overlap()
 
     @classmethod
     def from_checkpoint(cls, scene: Scene, checkpoint: Checkpoint, comm=None,
@@ -317,6 +320,8 @@ class Simulation:
         self._reference_energy: float | None = None
         self._worst_overlap = 0.0
         self._worst_overlap_what = ""
+        self._worst_overlap_ids = (-1, -1, -1)  # (particle, particle or -1, wall or -1)
+        self._starting = False  # the set-up's force evaluation: _refuse_initial_overlap
         self._forces_at_balance = 0.0  # timings["forces"] at the last balance
         self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0,
                         "communication": 0.0}
@@ -729,13 +734,38 @@ class Simulation:
         if self._worst_overlap > MAX_OVERLAP_FRACTION:
             if pair_stats[STAT_MAX_OVERLAP_RATIO] >= wall_stats[STAT_MAX_OVERLAP_RATIO]:
                 i, j = int(pair_stats[STAT_WORST_I]), int(pair_stats[STAT_WORST_J])
-                self._worst_overlap_what = (f"particles {self.bodies.id[i]} and "
-                                            f"{self.bodies.id[j]}")
+                id_i, id_j = int(self.bodies.id[i]), int(self.bodies.id[j])
+                self._worst_overlap_what = f"particles {id_i} and {id_j}"
+                self._worst_overlap_ids = (min(id_i, id_j), max(id_i, id_j), -1)
             else:
                 i, w = int(wall_stats[STAT_WORST_I]), -2 - int(wall_stats[STAT_WORST_J])
                 self._worst_overlap_what = f"particle {self.bodies.id[i]} and wall {w}"
-            if not self.domain.parallel:
+                self._worst_overlap_ids = (int(self.bodies.id[i]), -1, w)
+            if not self.domain.parallel and not self._starting:
                 self._raise_overlap(self._worst_overlap, self._worst_overlap_what)
+
+    def _refuse_initial_overlap(self) -> None:
+        """Bad input (exit 2), not a blow-up: the set-up's force evaluation found two
+        bodies, or a body and a wall, overlapping beyond the blow-up limit. Only explicit
+        [[particles]] can (insertion keeps a gap and stays clear of the walls), so the
+        line names the later one's position and what it overlaps. Collective."""
+        worst = (self._worst_overlap, *self._worst_overlap_ids)
+        if self.domain.parallel:
+            worst = max(self.domain.comm.allgather(worst))
+        deepest, first, second, wall = worst
+        if not deepest > MAX_OVERLAP_FRACTION:
+            return
+        moved = second if second >= 0 else first
+        other = f"particle {first}" if second >= 0 else f"wall {wall}"
+        if second < 0 and 0 <= wall < len(self.walls):
+            other = (f"the wall through {list(self.walls[wall].point)} with normal "
+                     f"{list(self.walls[wall].normal)}")
+        explicit = len(self.scene.particles)
+        key = f"particles[{moved}].position" if moved < explicit else "insert"
+        raise InputError(self.scene.file, key,
+                         f"overlaps {other} by {deepest:.2f} x the smaller equal-volume radius "
+                         f"at the start (more than the blow-up limit {MAX_OVERLAP_FRACTION}); "
+                         f"move them apart")
 
     def _agree(self, wish: bool, others_rebuild: bool, others_overlap: float) -> bool:
         """After the ghost refresh, whose header carried every rank's wish to rebuild and
