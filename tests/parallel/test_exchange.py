@@ -181,7 +181,7 @@ def test_migration_across_several_slabs():
 
 
 @pytest.mark.mpi(min_size=2)
-def test_a_body_outside_the_domain_on_one_rank_raises_on_every_rank():
+def test_a_body_in_no_slab_on_one_rank_raises_on_every_rank():
     from mpi4py import MPI
 
     from pardem.parallel.exchange import migrate
@@ -189,7 +189,7 @@ def test_a_body_outside_the_domain_on_one_rank_raises_on_every_rank():
 
     comm = MPI.COMM_WORLD
     bodies = global_bodies(50, seed=8)
-    bodies["position"][7, AXIS] = HI + 0.25
+    bodies["position"][7, AXIS] = np.nan  # beyond a face is the end slab's: only NaN is lost
     mine = rows_of(bodies, np.flatnonzero(np.arange(50) % comm.size == comm.rank))
     with pytest.raises(OutsideDomainError) as caught:
         migrate(comm, SlabDecomposition.equal(AXIS, LO, HI, comm.size), mine,

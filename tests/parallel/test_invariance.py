@@ -106,3 +106,51 @@ def test_ghosts_are_the_bodies_within_the_pair_reach_of_another_slab():
         assert world.allreduce(len(x)) > 0
         reference.step(1000)
         decomposed.step(1000)
+
+
+# No container: two grains collide, then fly out of the span the slabs were cut over
+# (the domain is the bodies' span plus a margin) along the slab axis, one each way.
+FLY_APART = """
+[simulation]
+dt = 1e-5
+steps = 1
+gravity = [0.0, 0.0, 0.0]
+decomposition_axis = "x"
+[shapes.grain]
+kind = "superquadric"
+semi_axes = [0.002, 0.002, 0.003]
+blockiness = [4.0, 4.0]
+[[particles]]
+shape = "grain"
+position = [0.0, 0.0, 0.0]
+velocity = [0.5, 0.0, 0.0]
+[[particles]]
+shape = "grain"
+position = [0.0046, 0.0005, 0.0]
+velocity = [-0.5, 0.0, 0.0]
+angular_velocity = [0.0, 30.0, 10.0]
+"""
+
+
+@pytest.mark.mpi(min_size=2)
+def test_bodies_that_leave_the_slabs_span_go_on_as_on_one_rank():
+    """The end slabs are open-ended (parallel.slabs): bodies beyond the span are the end
+    ranks', not lost, and the run is the one-rank run bit for bit."""
+    from mpi4py import MPI
+
+    world = MPI.COMM_WORLD
+    scene = parse_scene(FLY_APART)
+    reference = Simulation(scene, comm=MPI.COMM_SELF)
+    decomposed = Simulation(scene, comm=world)
+    lo, hi = decomposed.domain.slab_bounds[0], decomposed.domain.slab_bounds[-1]
+    for _ in range(20):
+        reference.step(1000)
+        decomposed.step(1000)
+    x = reference.bodies.position[:, 0]
+    assert x.min() < lo and x.max() > hi  # both ends left behind
+    assert reference.stats.contacts == 0 and reference.stats.rebuilds > 2
+    mine, full = _by_id(decomposed), _by_id(reference)
+    rows = np.searchsorted(full["id"], mine["id"])
+    assert world.allreduce(len(rows)) == 2
+    for name, values in mine.items():
+        np.testing.assert_array_equal(values, full[name][rows], err_msg=name)

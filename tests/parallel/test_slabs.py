@@ -19,19 +19,24 @@ def test_owner_of_uses_half_open_slabs_and_gives_the_top_face_to_the_last():
     np.testing.assert_array_equal(slabs.owner_of(x), [0, 0, 1, 1, 2, 2, 2])
 
 
-def test_owner_of_names_every_body_outside_the_domain():
+def test_owner_of_names_every_body_in_no_slab():
     slabs = SlabDecomposition.equal(1, 0.0, 1.0, 2)
     ids = np.array([10, 11, 12, 13, 14])
     with pytest.raises(OutsideDomainError) as caught:
-        slabs.owner_of(np.array([0.5, -0.1, 0.2, np.nan, 1.5]), ids)
-    np.testing.assert_array_equal(caught.value.ids, [11, 13, 14])
-    assert "3 bodies left the domain along axis 1 [0, 1]: ids 11, 13, 14" in str(caught.value)
+        slabs.owner_of(np.array([0.5, np.inf, 0.2, np.nan, 1.5]), ids)
+    np.testing.assert_array_equal(caught.value.ids, [11, 13])
+    assert "2 bodies have a non-finite centre coordinate along axis 1" in str(caught.value)
+    assert "ids 11, 13" in str(caught.value)
 
 
-def test_slab_index_marks_outside_with_minus_one_and_handles_no_bodies():
+def test_the_end_slabs_are_open_ended_and_no_bodies_is_fine():
+    """A centre beyond the domain's faces belongs to the end slab on its side (as on one
+    rank, nothing bounds a body); only NaN and inf are in no slab."""
     slabs = SlabDecomposition.equal(0, 0.0, 1.0, 2)
-    np.testing.assert_array_equal(slabs.slab_index(np.array([-1e-300, 0.5, 1.0 + 1e-15])),
-                                  [-1, 1, -1])
+    np.testing.assert_array_equal(
+        slabs.slab_index(np.array([-5.0, -1e-300, 0.5, 1.0, 1.0 + 1e-15, 7.0, -np.inf])),
+        [0, 0, 1, 1, 1, 1, -1])
+    assert SlabDecomposition.equal(0, 0.0, 1.0, 1).slab_index(np.array([-3.0, 9.0])).tolist() == [0, 0]
     assert slabs.owner_of(np.empty(0)).shape == (0,)
 
 

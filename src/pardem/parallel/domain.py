@@ -113,7 +113,7 @@ class Domain:
         try:
             moved = migrate(self.comm, self.decomposition, arrays, pair_history, wall_history)
         except OutsideDomainError as exc:
-            raise RunError(f"a body left the domain: {exc}") from None
+            raise RunError(f"lost bodies: {exc}") from None
         owned = moved.arrays
         self.plan = ghost_plan(self.comm, self.decomposition, owned["position"],
                                bound_radius_of(owned), self.ghost_reach)

@@ -154,7 +154,7 @@ def _kept_history(history: ContactHistory, body_sides: int,
 def _count_leaving(comm: MPI.Comm, decomposition: SlabDecomposition, ids: np.ndarray,
                    owner: np.ndarray) -> int:
     """Collective: the number of bodies that change rank, over all ranks; every rank
-    raises OutsideDomainError naming all lost bodies when a centre left the domain."""
+    raises OutsideDomainError naming all lost bodies (a non-finite centre: in no slab)."""
     outside = owner < 0
     local = np.array([np.count_nonzero(outside), np.count_nonzero(owner != comm.rank)],
                      dtype=np.int64)
@@ -177,7 +177,7 @@ def migrate(comm: MPI.Comm, decomposition: SlabDecomposition,
     them (keys [id_i << 20 | e_i, id_j << 20 | e_j]), wall-history rows (keys
     [id << 20 | e, wall]) with their body. Afterwards a rank keeps the history rows
     that involve one of its owned bodies. Raises OutsideDomainError on every rank when
-    a centre is outside the domain on any rank (the caller: RunError, exit 1).
+    a centre is in no slab (non-finite) on any rank (the caller: RunError, exit 1).
     """
     if wall_history is None:
         wall_history = ContactHistory.empty()

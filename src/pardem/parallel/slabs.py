@@ -1,8 +1,12 @@
 """Slab decomposition along one axis (design.md "Ghosts", "Load balance").
 
 Rank r owns the bodies whose centre coordinate along `axis` lies in
-[bounds[r], bounds[r + 1]); the last slab also takes a centre exactly on the domain's
-upper face. Pure numpy: no MPI here, so the rules are testable on one process.
+[bounds[r], bounds[r + 1]). The first and the last slab are open-ended: a centre below
+the domain's lower face belongs to the first, one on or above its upper face to the
+last, so a body that flies out of a scene without a container goes on as it does on one
+rank (where nothing bounds the bodies) instead of being lost. [lo, hi] is where the
+boundaries are placed and balanced. Pure numpy: no MPI here, so the rules are testable
+on one process.
 """
 from __future__ import annotations
 
@@ -16,14 +20,16 @@ WIDTH_TOLERANCE = 1e-12
 
 
 class OutsideDomainError(ValueError):
-    """Body centres outside [lo, hi] along the axis; `ids` names them (sorted)."""
+    """Body centres that are in no slab (a non-finite coordinate along the axis); `ids`
+    names them (sorted)."""
 
     def __init__(self, ids: np.ndarray, axis: int, lo: float, hi: float) -> None:
         self.ids = np.asarray(ids, dtype=np.int64)
         shown = ", ".join(str(i) for i in self.ids[:20])
         more = f" and {self.ids.size - 20} more" if self.ids.size > 20 else ""
-        super().__init__(f"{self.ids.size} bodies left the domain along axis {axis} "
-                         f"[{lo:g}, {hi:g}]: ids {shown}{more}")
+        super().__init__(f"{self.ids.size} bodies have a non-finite centre coordinate along "
+                         f"axis {axis} (the slabs cover [{lo:g}, {hi:g}] and beyond): ids "
+                         f"{shown}{more}")
 
 
 @dataclass(frozen=True)
@@ -65,11 +71,10 @@ class SlabDecomposition:
         return float(self.bounds[-1])
 
     def slab_index(self, coordinates: np.ndarray) -> np.ndarray:
-        """Slab of each coordinate (int64); -1 for one outside [lo, hi] or NaN."""
+        """Slab of each coordinate (int64), the end slabs open-ended; -1 for NaN or inf."""
         x = np.asarray(coordinates, dtype=np.float64).reshape(-1)
-        index = np.searchsorted(self.bounds, x, side="right").astype(np.int64) - 1
-        index[x == self.bounds[-1]] = self.ranks - 1
-        index[~((x >= self.bounds[0]) & (x <= self.bounds[-1]))] = -1
+        index = np.searchsorted(self.bounds[1:-1], x, side="right").astype(np.int64)
+        index[~np.isfinite(x)] = -1
         return index
 
     def owner_of(self, coordinates: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
