@@ -12,11 +12,14 @@ scene's step kernel is not in the cache yet, `Simulation` starts a helper proces
 2. the step kernel (stepping.advance_general / advance_spheres), for the argument types
    of the run (taken from a two-body copy of the scene).
 
+When no step kernel was ever compiled into the cache (`never_compiled`), the helper is
+started before the scene's set-up, so that its own start overlaps the set-up.
 Meanwhile this process runs, on the two-body copy, the kernels the step kernel calls that
 the helper would otherwise compile itself: the wall sweep with the batched contact laws
-and, behind a solver, the first half and the box screen (stepping.wall_forces,
-begin_step, contact.obb.rounded_separating_axis); then the velocity predictions and the
-neighbour lists. It waits until the solver is cached, inserts the bodies (compiling the
+and, behind a solver, the first half, the pair laws' flush and the box screen
+(stepping.wall_forces, begin_step, forces.sweep._flush_pairs,
+contact.obb.rounded_separating_axis); then the velocity predictions and the neighbour
+lists. It waits until the solver is cached, inserts the bodies (compiling the
 insertion around the cached solver) and waits for the step kernel before its first force
 evaluation. Each kernel is compiled once, by one of the two processes, into the one
 cache; a kernel is the same machine code whoever compiled it, so a run is the same bit
