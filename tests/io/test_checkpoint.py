@@ -283,6 +283,24 @@ def test_bad_restart_files_are_refused_with_one_line(tmp_path):
         assert not (tmp_path / "o.h5").exists()
 
 
+def test_shape_volumes_match_within_roundoff_not_bit_for_bit(tmp_path):
+    """A checkpoint whose stored volumes differ from the scene's in the last bits (another
+    machine's lgamma, an earlier summation order) restarts; a different shape does not."""
+    from pardem.errors import InputError
+
+    scene = parse_scene(BED)
+    path = tmp_path / "bed.restart.h5"
+    write_checkpoint(path, Simulation(scene))
+    with h5py.File(path, "r+") as file:
+        volume = file.attrs["shape_volume"]
+        file.attrs["shape_volume"] = np.nextafter(volume, np.inf)
+    Simulation.from_checkpoint(scene, read_checkpoint(path))
+    with h5py.File(path, "r+") as file:
+        file.attrs["shape_volume"] = volume * (1.0 + 1e-6)
+    with pytest.raises(InputError, match="the checkpoint's shapes differ from the scene's"):
+        Simulation.from_checkpoint(scene, read_checkpoint(path))
+
+
 def test_a_version_1_checkpoint_restarts_without_warm_start_rates(tmp_path):
     """Checkpoints before the warm-start rates (format version 1) had 8 history float
     columns: they still restart, the rate columns zero and every warm start without a

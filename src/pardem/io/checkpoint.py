@@ -36,6 +36,8 @@ FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
 _V1_HISTORY_FLOATS = 8
 TMP_SUFFIX = ".tmp"
+# A restarting scene's shape volumes must match the checkpoint's to this relative error
+VOLUME_MATCH_TOLERANCE = 1e-9
 HISTORY_GROUPS = ("pair_history", "wall_history")
 _INTEGER_BODY_ARRAYS = ("id", "shape", "material")
 _BODY_TRAILING = {"id": (), "shape": (), "material": (), "mass": (), "inv_mass": (),
@@ -90,7 +92,10 @@ class Checkpoint:
         if list(shape_names) != self.shape_names:
             raise InputError(self.file, "shapes", f"the checkpoint's shapes {self.shape_names} "
                              f"are not the scene's {list(shape_names)}")
-        if not np.array_equal(np.asarray(shape_volume), self.shape_volume):
+        # Within roundoff, not bit for bit: the volumes come out of lgamma and exp, whose
+        # last bits may differ on another machine or after a change of summation order.
+        if not np.allclose(np.asarray(shape_volume), self.shape_volume,
+                           rtol=VOLUME_MATCH_TOLERANCE, atol=0.0):
             raise InputError(self.file, "shapes", "the checkpoint's shapes differ from the "
                              "scene's (different volumes)")
         if list(material_names) != self.material_names:
