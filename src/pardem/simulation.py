@@ -59,9 +59,23 @@ MAX_OVERLAP_FRACTION = 0.3   # an overlap exceeds this x the smaller equal-volum
 ENERGY_GAIN_FRACTION = 0.05  # or mechanical energy rises by this x the peak kinetic energy
 CHECK_EVERY = 100            # steps between the NaN and energy checks
 
+NO_OVERLAP = (-1, -1, -1)  # _worst_overlap_ids when no overlap is beyond the limit
+
 # K ranks: a body is a ghost of the slabs within its bounding radius + the largest one +
 # the skin (what the pair test needs), times 1 + this, as the two tests round differently
 GHOST_REACH_SLACK = 1e-9
+
+
+def _overlap_between(ids: tuple[int, int, int]) -> str:
+    """'particles i and j' or 'particle i and wall w' for Simulation._worst_overlap_ids
+    (lower id, higher id or -1, wall or -1)."""
+    first, second, wall = ids
+    return f"particles {first} and {second}" if second >= 0 else f"particle {first} and wall {wall}"
+
+
+def _helper_allowed(comm) -> bool:
+    """A compile helper may run: one rank, and not switched off (compile_ahead.enabled)."""
+    return (comm is None or comm.size == 1) and compile_ahead_enabled()
 
 
 def early_helper(comm) -> Helper | None:
@@ -69,8 +83,7 @@ def early_helper(comm) -> Helper | None:
     compiled into the cache (compile_ahead.never_compiled): its own start (~1.5 s of
     interpreter and imports) then overlaps the set-up instead of delaying the solver.
     None otherwise; Simulation._start_compile_ahead then starts one if it must."""
-    if ((comm is None or comm.size == 1) and compile_ahead_enabled()
-            and never_compiled(advance_general, advance_spheres)):
+    if _helper_allowed(comm) and never_compiled(advance_general, advance_spheres):
         return Helper()
     return None
 
@@ -80,11 +93,15 @@ def _compile_pair_laws(bodies: tuple, elements: tuple, pair_list: tuple, setting
     """forces.sweep._flush_pairs called on an empty queue with the arguments the pair
     sweep passes it (the advance kernels' tuples, stepping): it is compiled here, for the
     step kernel's types, while the helper compiles the solver."""
-    force, torque, predicted_angular_velocity = bodies[5], bodies[6], bodies[12]
-    queue, queued = scratch[5], scratch[6]
-    _flush_pairs(queue, queued, np.int64(0), pair_list[0], predicted_angular_velocity,
-                 elements[3], pair_list[1], settings[8], settings[6], force, torque,
-                 pair_list[6], bodies[0], settings[4], settings[5])
+    # the tuples' layout is stepping.advance_spheres'
+    n_owned, _, _, _, _, force, torque, *_, predicted_angular_velocity, _, _ = bodies
+    _, _, _, elem_equal_radius, _, _, _ = elements
+    pairs, history_floats, _, _, _, _, pair_stats, _ = pair_list
+    _, _, _, _, with_tangential, with_rolling, clip_attraction, _, dt, *_ = settings
+    *_, queue, queued = scratch
+    _flush_pairs(queue, queued, np.int64(0), pairs, predicted_angular_velocity,
+                 elem_equal_radius, history_floats, dt, clip_attraction, force, torque,
+                 pair_stats, n_owned, with_tangential, with_rolling)
 
 
 @dataclass(frozen=True)
@@ -186,12 +203,7 @@ class Simulation:
         helper = early_helper(comm)
         try:
             self._set_up(scene, dt)
-        except BaseException:
-            if helper:
-                helper.abandon()
-            raise
-        helper = self._start_compile_ahead(comm, notify, helper)
-        try:
+            helper = self._start_compile_ahead(comm, notify, helper)
             if helper:
                 helper.wait(SOLVER_JOB)  # insertion's overlap test calls the solver
             everything = self._create_bodies()
@@ -209,10 +221,7 @@ class Simulation:
             raise
         if helper:
             helper.close()  # the step kernel is cached
-        self._starting = True
         self._compute_forces()
-        self._starting = False
-        self._refuse_initial_overlap()
 
     @classmethod
     def from_checkpoint(cls, scene: Scene, checkpoint: Checkpoint, comm=None,
@@ -229,12 +238,7 @@ class Simulation:
             sim._set_up(scene, checkpoint.dt)
             checkpoint.check_matches(sim.shape_names, sim.table.shape_volume,
                                      sim.material_names, len(sim.walls))
-        except BaseException:
-            if helper:
-                helper.abandon()
-            raise
-        helper = sim._start_compile_ahead(comm, notify, helper)
-        try:
+            helper = sim._start_compile_ahead(comm, notify, helper)
             sim._restore(scene, checkpoint, comm)
         except BaseException:
             if helper:
@@ -319,9 +323,7 @@ class Simulation:
         self._peak_kinetic = 0.0
         self._reference_energy: float | None = None
         self._worst_overlap = 0.0
-        self._worst_overlap_what = ""
-        self._worst_overlap_ids = (-1, -1, -1)  # (particle, particle or -1, wall or -1)
-        self._starting = False  # the set-up's force evaluation: _refuse_initial_overlap
+        self._worst_overlap_ids = NO_OVERLAP
         self._forces_at_balance = 0.0  # timings["forces"] at the last balance
         self.timings = {"neighbours": 0.0, "forces": 0.0, "integration": 0.0,
                         "communication": 0.0}
@@ -339,7 +341,7 @@ class Simulation:
         notify(COLD_START_NOTICE). `helper`: one started before the set-up
         (early_helper), or None. Returns None when the kernels are cached, on K ranks or
         with the helper switched off."""
-        helper_allowed = (comm is None or comm.size == 1) and compile_ahead_enabled()
+        helper_allowed = _helper_allowed(comm)
         try:
             if helper_allowed and self._advance is advance_general:
                 solver = solver_entry_signature(self._solver_paths, *self._scratch[:3])
@@ -538,8 +540,8 @@ class Simulation:
             return np.empty((0, 3), dtype=np.int64), np.empty((0, 2), dtype=np.int64)
         n = b.n_owned
         return wall_candidates(b.position[:n], bound[:n], b.id[:n],
-                               np.argsort(b.id[:n], kind="stable"), b.shape[:n], self.elements.shape_elem_start,
-                               self.wall_point, self.wall_normal, float(self.skin))
+                               np.argsort(b.id[:n], kind="stable"), b.shape[:n],
+                               self.elements.shape_elem_start, self.wall_point, self.wall_normal, float(self.skin))
 
     # ------------------------------------------------------------------ forces
 
@@ -582,12 +584,15 @@ class Simulation:
         self.stats.total_solver_failures += int(failures)
         self.step_index += done
         self.time = self.step_index * self.dt
-        self._check_overlaps()
+        # the set-up's evaluation (START_FORCES) is judged by _compute_forces instead
+        self._check_overlaps(stop=start != START_FORCES)
         return done, rebuild
 
     def _compute_forces(self) -> None:
-        """Forces and torques at the present state (set-up; no step, no kick)."""
+        """Forces and torques at the present state (set-up; no step, no kick); bodies
+        that start overlapping beyond the blow-up limit are the scene's fault."""
         self._run_kernel(0, START_FORCES)
+        self._refuse_initial_overlap()
 
     def _predict(self) -> None:
         """End-of-step velocities of the owned rows for the contact laws
@@ -724,25 +729,25 @@ class Simulation:
                 f"energy) in a system without energy input; among the fastest particle id(s) "
                 f"{fastest}; reduce dt (now {self.dt:.3g} s)")
 
-    def _check_overlaps(self) -> None:
-        """Record the last evaluation's deepest overlap; on one rank stop at once, on
-        several the ranks agree on it in the next ghost refresh (`_agree`)."""
+    def _check_overlaps(self, stop: bool = True) -> None:
+        """Record the last evaluation's deepest overlap and what it is between; on one
+        rank stop at once (when `stop`), on several the ranks agree on it in the next
+        ghost refresh (`_agree`)."""
         pair_stats, wall_stats = self._pair_stats, self._wall_stats
         self._worst_overlap = max(pair_stats[STAT_MAX_OVERLAP_RATIO],
                                   wall_stats[STAT_MAX_OVERLAP_RATIO])
-        self._worst_overlap_what = ""
+        self._worst_overlap_ids = NO_OVERLAP
         if self._worst_overlap > MAX_OVERLAP_FRACTION:
             if pair_stats[STAT_MAX_OVERLAP_RATIO] >= wall_stats[STAT_MAX_OVERLAP_RATIO]:
                 i, j = int(pair_stats[STAT_WORST_I]), int(pair_stats[STAT_WORST_J])
                 id_i, id_j = int(self.bodies.id[i]), int(self.bodies.id[j])
-                self._worst_overlap_what = f"particles {id_i} and {id_j}"
                 self._worst_overlap_ids = (min(id_i, id_j), max(id_i, id_j), -1)
             else:
                 i, w = int(wall_stats[STAT_WORST_I]), -2 - int(wall_stats[STAT_WORST_J])
-                self._worst_overlap_what = f"particle {self.bodies.id[i]} and wall {w}"
                 self._worst_overlap_ids = (int(self.bodies.id[i]), -1, w)
-            if not self.domain.parallel and not self._starting:
-                self._raise_overlap(self._worst_overlap, self._worst_overlap_what)
+            if stop and not self.domain.parallel:
+                self._raise_overlap(self._worst_overlap,
+                                    _overlap_between(self._worst_overlap_ids))
 
     def _refuse_initial_overlap(self) -> None:
         """Bad input (exit 2), not a blow-up: the set-up's force evaluation found two
@@ -756,10 +761,9 @@ class Simulation:
         if not deepest > MAX_OVERLAP_FRACTION:
             return
         moved = second if second >= 0 else first
-        other = f"particle {first}" if second >= 0 else f"wall {wall}"
-        if second < 0 and 0 <= wall < len(self.walls):
-            other = (f"the wall through {list(self.walls[wall].point)} with normal "
-                     f"{list(self.walls[wall].normal)}")
+        other = (f"particle {first}" if second >= 0 else
+                 f"the wall through {list(self.walls[wall].point)} with normal "
+                 f"{list(self.walls[wall].normal)}")
         explicit = len(self.scene.particles)
         key = f"particles[{moved}].position" if moved < explicit else "insert"
         raise InputError(self.scene.file, key,
@@ -773,8 +777,9 @@ class Simulation:
         when some rank must rebuild."""
         deepest = max(self._worst_overlap, others_overlap)
         if deepest > MAX_OVERLAP_FRACTION:
-            what = " / ".join(sorted({t for t in self.domain.comm.allgather(
-                self._worst_overlap_what) if t}))
+            what = " / ".join(sorted({_overlap_between(ids) for ids in
+                                      self.domain.comm.allgather(self._worst_overlap_ids)
+                                      if ids != NO_OVERLAP}))
             self._raise_overlap(deepest, what)
         return bool(wish or others_rebuild)
 
