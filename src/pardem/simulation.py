@@ -28,15 +28,17 @@ from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORP
                                    solve_element_pair_on, solver_entry_signature, solver_paths)
 from pardem.contact.obb import NO_AXIS, rounded_separating_axis
 from pardem.contact.walls import wall_candidates
+from pardem.contact.warm_batch import solve_warm_batch
 from pardem.dynamics.integrator import predict_velocities, rotor_kinds
 from pardem.dynamics.rotation import quat_multiply
 from pardem.dynamics.timestep import choose_time_step
 from pardem.errors import InputError, RunError
 from pardem.forces.effective import effective_modulus, slip_ratio
 from pardem.forces.normal import CLIP_NORMAL_FORCE
-from pardem.forces.sweep import (STAT_CONTACTS, STAT_ELASTIC_ENERGY, STAT_FAILURES,
-                                 STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO, STAT_SOLVES,
-                                 STAT_WORST_I, STAT_WORST_J, _flush_pairs, new_stats)
+from pardem.forces.sweep import (STAT_BATCHED, STAT_CONTACTS, STAT_ELASTIC_ENERGY,
+                                 STAT_FAILURES, STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO,
+                                 STAT_SOLVES, STAT_WORST_I, STAT_WORST_J, _flush_pairs,
+                                 new_stats)
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
 from pardem.parallel.slabs import SlabDecomposition
@@ -96,9 +98,9 @@ def _compile_pair_laws(bodies: tuple, elements: tuple, pair_list: tuple, setting
     # the tuples' layout is stepping.advance_spheres'
     n_owned, _, _, _, _, force, torque, *_, predicted_angular_velocity, _, _ = bodies
     _, _, _, elem_equal_radius, _, _, _ = elements
-    pairs, history_floats, _, _, _, _, pair_stats, _ = pair_list
+    pairs, history_floats, _, _, _, _, pair_stats, _, _ = pair_list
     _, _, _, _, with_tangential, with_rolling, clip_attraction, _, dt, *_ = settings
-    *_, queue, queued = scratch
+    *_, queue, queued, _, _ = scratch
     _flush_pairs(queue, queued, np.int64(0), pairs, predicted_angular_velocity,
                  elem_equal_radius, history_floats, dt, clip_attraction, force, torque,
                  pair_stats, n_owned, with_tangential, with_rolling)
@@ -180,6 +182,11 @@ class StepStatistics:
     @property
     def iterations(self) -> int:
         return int(self._pair_stats[STAT_ITERATIONS])
+
+    @property
+    def batched_solves(self) -> int:
+        """Solves finished by a warm batch (contact.warm_batch), of `solves`."""
+        return int(self._pair_stats[STAT_BATCHED])
 
     @property
     def solver_failures(self) -> int:
@@ -314,6 +321,9 @@ class Simulation:
         # start each warm solve from the midway point moved on by its last step's change
         # (forces.sweep._warm_start): the same solution, in fewer Newton iterations
         self.extrapolate_warm_start = True
+        # run the common warm solves several pairs per SIMD instruction
+        # (contact.warm_batch): the scalar solve's results bit for bit, only faster
+        self.batch_warm_solves = True
         self.pair_history = ContactHistory.empty()
         self.wall_history = ContactHistory.empty()
         self._pair_stats = new_stats()
@@ -365,9 +375,11 @@ class Simulation:
             helper.end_of_jobs()
             # Kernels the helper's step kernel calls, compiled here before it gets to them
             # (it finds them cached): the wall sweep and its batched laws; behind a solver,
-            # the first half, the pair laws' flush and the box screen too (insertion calls
-            # that one as well).
+            # the batched warm solves, the first half, the pair laws' flush and the box
+            # screen too (insertion calls that one as well).
             bodies, elements, _, walls, settings, scratch, _ = args
+            if SOLVER_JOB in helper.jobs:
+                solve_warm_batch(scratch[7], np.int64(0), settings[0], settings[1])
             wall_forces(bodies, elements, walls, settings, scratch)
             if SOLVER_JOB in helper.jobs:
                 begin_step(bodies, settings)
@@ -562,7 +574,8 @@ class Simulation:
                     e.elem_reach, e.elem_centred_sphere, self._solver_paths)
         pair_list = (self.pairs, self.pair_history.floats, self.pair_history.ints,
                      self.pair_e_star, self.pair_interaction, bool(self.separation_budget),
-                     self._pair_stats, bool(self.extrapolate_warm_start))
+                     self._pair_stats, bool(self.extrapolate_warm_start),
+                     bool(self.batch_warm_solves))
         walls = (self.wall_candidates, self.wall_history.floats, self.wall_history.ints,
                  self.wall_point, self.wall_normal, self.wall_e_star, self.wall_interaction,
                  self._wall_stats)

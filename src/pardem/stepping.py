@@ -29,6 +29,7 @@ import numpy as np
 
 from pardem.contact.broad import moved_beyond
 from pardem.contact.narrow import WORK_ROWS, all_spheres
+from pardem.contact.warm_batch import WARM_BATCH, WB_ROWS
 from pardem.dynamics.integrator import first_half, kick
 from pardem.forces.batch import BATCH, QUEUE_ROWS
 from pardem.forces.sweep import (PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS, STAT_FAILURES,
@@ -83,7 +84,7 @@ def _wall_forces(bodies, elements, walls, settings, scratch):
     (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
      with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
      rotors) = settings
-    work, system, morph, pair_scratch, wall_scratch, queue, queued = scratch
+    work, system, morph, pair_scratch, wall_scratch, queue, queued, warm_batch, warm_queued = scratch
     reset_stats(wall_stats)
     _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
                 predicted_angular_velocity, body_mass, body_material, elem_params,
@@ -113,11 +114,11 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     (elem_params, elem_offset, elem_rot, elem_equal_radius, elem_reach,
      elem_centred_sphere, solver_paths) = elements
     (pairs, pair_history_floats, pair_history_ints, pair_e_star, pair_interaction, use_gap,
-     pair_stats, extrapolate) = pair_list
+     pair_stats, extrapolate, batch_warm) = pair_list
     (tolerance, max_iterations, morph_steps, distance_min_blockiness, with_tangential,
      with_rolling, clip_attraction, gravity, dt, half_skin, max_overlap_ratio,
      rotors) = settings
-    work, system, morph, pair_scratch, wall_scratch, queue, queued = scratch
+    work, system, morph, pair_scratch, wall_scratch, queue, queued, warm_batch, warm_queued = scratch
     for b in range(force.shape[0]):
         for d in range(3):
             force[b, d] = 0.0
@@ -138,11 +139,11 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
                     body_mass, body_material, elem_params, elem_offset, elem_rot,
                     elem_equal_radius, elem_reach, elem_centred_sphere, solver_paths,
                     use_gap, pair_e_star, pair_interaction,
-                    pair_history_floats, pair_history_ints, extrapolate, tolerance,
+                    pair_history_floats, pair_history_ints, extrapolate, batch_warm, tolerance,
                     max_iterations,
                     morph_steps, distance_min_blockiness, dt, clip_attraction, force,
                     torque, pair_stats, n_owned, with_tangential, with_rolling, work,
-                    system, morph, pair_scratch, queue, queued)
+                    system, morph, pair_scratch, queue, queued, warm_batch, warm_queued)
     _wall_forces(bodies, elements, walls, settings, scratch)
     return pair_stats[STAT_FAILURES]
 
@@ -234,7 +235,7 @@ def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settin
                    solver_paths: None when every element is plain, so the general
                    solver is not compiled)
         pair_list (pairs, history floats, history ints, e_star, interaction, use_gap,
-                   stats, extrapolate)
+                   stats, extrapolate, batch_warm)
         walls     (candidates, history floats, history ints, point, normal, e_star,
                    interaction, stats)
         settings  (tolerance, max_iterations, morph_steps, distance_min_blockiness,
@@ -265,15 +266,16 @@ def advance_general(max_steps, start, bodies, elements, pair_list, walls, settin
 
 def scratch_arrays() -> tuple[np.ndarray, ...]:
     """The step kernels' scratch arrays: the narrow-phase workspaces (work, system,
-    morph), one pair's and one wall contact's poses and vectors, and the batched laws'
-    queue (forces.batch). Allocated by the caller, once: a kernel runs without reference
+    morph), one pair's and one wall contact's poses and vectors, the batched laws'
+    queue (forces.batch) and the batched warm solves' (contact.warm_batch). Allocated by the caller, once: a kernel runs without reference
     counting and cannot allocate, and an allocating wrapper around it would be one more
     level of linked code to optimise at every cold start (benchmarks/README.md,
     "Start-up")."""
     return (np.zeros((WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8)),
             np.zeros((max(PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS), 3)),
             np.zeros((WALL_SCRATCH_ROWS, 3)), np.zeros(QUEUE_ROWS * BATCH),
-            np.zeros(BATCH, dtype=np.int64))
+            np.zeros(BATCH, dtype=np.int64), np.zeros(WB_ROWS * WARM_BATCH),
+            np.zeros(WARM_BATCH, dtype=np.int64))
 
 
 def serial_ghosts(bodies: tuple) -> tuple:

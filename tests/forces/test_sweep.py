@@ -183,3 +183,33 @@ def test_the_warm_start_rate_is_the_last_steps_change_and_saves_iterations():
             total += run.stats.iterations
         iterations[extrapolate] = total
     assert iterations[True] < 0.8 * iterations[False]
+
+
+@pytest.mark.parametrize("blockiness", [4.0, 2.0])
+def test_batched_warm_solves_leave_the_run_unchanged_bit_for_bit(blockiness):
+    """The warm solves finished in SIMD batches (contact.warm_batch) are the scalar
+    solves' results, and the batches keep the laws' order: a settling bed with and
+    without them is the same run, bodies and contact histories, bit for bit, and the
+    batches take part (in a settled bed they take most solves: benchmarks/README.md)."""
+    scene = SETTLING.replace("blockiness = [4.0, 4.0]",
+                             f"blockiness = [{blockiness}, {blockiness}]")
+    if blockiness == 2.0:  # spheroids pack worse at insertion
+        scene = scene.replace("count = 60", "count = 50")
+    runs = []
+    for batched in (True, False):
+        sim = Simulation(parse_scene(scene))
+        sim.batch_warm_solves = batched
+        batched_solves = solves = 0
+        for _ in range(40):
+            sim.step(100)
+            batched_solves += sim.stats.batched_solves
+            solves += sim.stats.solves
+        runs.append((sim, batched_solves, solves))
+    (on, on_batched, on_solves), (off, off_batched, off_solves) = runs
+    assert off_batched == 0 and on_solves == off_solves
+    assert on.stats.contacts > 5  # a bed in contact, not a free fall
+    assert on_batched >= 20
+    for name in ("position", "velocity", "quaternion", "angular_momentum"):
+        np.testing.assert_array_equal(getattr(on.bodies, name), getattr(off.bodies, name))
+    np.testing.assert_array_equal(on.pair_history.floats, off.pair_history.floats)
+    np.testing.assert_array_equal(on.pair_history.ints, off.pair_history.ints)

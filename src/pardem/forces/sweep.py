@@ -30,6 +30,9 @@ from pardem.contact.history import (AXIS, GAP, LAMBDA, LAMBDA_RATE, TOUCHING, WA
 from pardem.contact.narrow import (STATUS_CONVERGED, STATUS_RETRY_CONVERGED, WORK_ROWS,
                                    all_spheres, pose_element, solve_element_pair,
                                    sphere_contact, spheres_apart, to_own_frame)
+from pardem.contact.warm_batch import (WARM_BATCH, WB_ITERATIONS, WB_LAM, WB_MIDWAY,
+                                       WB_NEW_LAM, WB_NORMAL, WB_OK, WB_OVERLAP, WB_POINT,
+                                       WB_X, batchable, queue_warm_pair, solve_warm_batch)
 from pardem.contact.obb import NO_AXIS, direction_gap, origin_line_gap, rounded_separating_axis
 from pardem.contact.walls import element_wall_contact, sphere_wall_contact
 from pardem.forces.batch import (BATCH, Q_DELTA, Q_FN_ELASTIC, evaluate_queue,
@@ -52,7 +55,8 @@ STAT_FAILED_J = 9
 # within the step, so a skipped pair can never have started to touch.
 GAP_SAFETY = 1.5
 STAT_SKIPPED = 10          # pairs skipped on their separation budget
-N_STATS = 11
+STAT_BATCHED = 11          # solves finished in a warm batch (contact.warm_batch)
+N_STATS = 12
 
 
 @kernel(inline="always")
@@ -253,6 +257,109 @@ def _one_more_queued(queue, queued, n_queued, pairs, angular_velocity, elem_equa
     return 0
 
 
+@kernel(inline="always")
+def _take_solve(row, bi, ei, bj, ej, once, overlap, status, iterations, lam, warm, position,
+                body_rot, elem_params, history_floats, history_ints, stats, rot_i, origin_i,
+                rot_j, origin_j, midway, normal, own):
+    """What a solve of pair row leaves (narrow.solve_element_pair's results): the counters,
+    the warm start for the next step, and for a pair found apart its separation budget
+    (from the poses in rot_i, origin_i, rot_j, origin_j). Returns True when the pair
+    touches.
+
+    Inlined into _finish_warm_batch only. _pair_sweep keeps its own copy of these lines:
+    with this helper inlined there too, Numba's code for _pair_sweep skipped the warm
+    start's store (its result differed from the same function run as Python; caught by
+    test_a_sphere_scene_takes_the_closed_form_kernels_with_the_general_kernels_results)."""
+    stats[STAT_SOLVES] += once
+    stats[STAT_ITERATIONS] += once * iterations
+    converged = status == STATUS_CONVERGED
+    if converged or status == STATUS_RETRY_CONVERGED:
+        _store_warm_start(history_floats, history_ints, row, position[bi], body_rot[bi],
+                          midway, lam, warm & converged)
+    else:
+        stats[STAT_FAILURES] += once
+        if stats[STAT_FAILED_I] < 0.0:
+            stats[STAT_FAILED_I] = bi
+            stats[STAT_FAILED_J] = bj
+        history_ints[row, WARM_VALID] = 0
+    touching = overlap > 0.0
+    if not touching:
+        _set_apart(history_floats, history_ints, row, max(0.0, direction_gap(
+            elem_params[ei], origin_i, rot_i, elem_params[ej], origin_j, rot_j,
+            normal[0], normal[1], normal[2], own)))
+    return touching
+
+
+@kernel
+def _finish_warm_batch(warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
+                       angular_velocity, body_mass, body_material, elem_params, elem_offset,
+                       elem_rot, elem_equal_radius, solver_paths, pair_e_star,
+                       pair_interaction, history_floats, history_ints, tolerance,
+                       max_iterations, morph_steps, distance_min_blockiness, dt,
+                       clip_attraction, force, torque, stats, n_owned, with_tangential,
+                       with_rolling, work, system, morph, scratch, queue, queued, n_queued):
+    """The n_warm queued warm solves (contact.warm_batch, several pairs per SIMD
+    instruction), then each pair in queue order as _pair_sweep takes a solve: a lane
+    the batch could not finish is solved again by narrow.solve_element_pair from the
+    same start, so every result is the scalar solve's. Touching pairs go to the laws'
+    queue; returns its new count."""
+    rot_i = scratch[0:3]
+    rot_j = scratch[3:6]
+    origin_i = scratch[6]
+    origin_j = scratch[7]
+    midway = scratch[9]
+    normal = scratch[10]
+    point = scratch[11]
+    own = scratch[12]
+    solve_warm_batch(warm_batch, n_warm, tolerance, max_iterations)
+    for c in range(n_warm):
+        k = warm_queued[c]
+        bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
+        once = 1.0 if bi < n_owned else 0.0
+        solved = warm_batch[WB_OK * WARM_BATCH + c] != 0.0
+        # runtime values, not literals, for the inlined helpers (see _take_solve)
+        warm = history_ints[k, WARM_VALID] != 0  # True: only warm pairs are batched
+        overlap = warm_batch[WB_OVERLAP * WARM_BATCH + c]
+        status = np.int64(STATUS_CONVERGED)
+        iterations = np.int64(warm_batch[WB_ITERATIONS * WARM_BATCH + c])
+        lam = warm_batch[WB_NEW_LAM * WARM_BATCH + c]
+        for a in range(3):
+            midway[a] = warm_batch[(WB_MIDWAY + a) * WARM_BATCH + c]
+            normal[a] = warm_batch[(WB_NORMAL + a) * WARM_BATCH + c]
+            point[a] = warm_batch[(WB_POINT + a) * WARM_BATCH + c]
+        if not solved or overlap <= 0.0:
+            # poses for the re-solve or for an apart pair's separation budget
+            pose_element(body_rot[bi], position[bi], elem_rot[ei], elem_offset[ei], rot_i,
+                         origin_i)
+            pose_element(body_rot[bj], position[bj], elem_rot[ej], elem_offset[ej], rot_j,
+                         origin_j)
+        stats[STAT_BATCHED] += once if solved else 0.0
+        if not solved:
+            for a in range(3):
+                midway[a] = warm_batch[(WB_X + a) * WARM_BATCH + c]
+            overlap, status, iterations, lam = solve_element_pair(
+                elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
+                elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
+                midway, warm_batch[WB_LAM * WARM_BATCH + c], warm, tolerance,
+                max_iterations, morph_steps, distance_min_blockiness, normal, point, work,
+                system, morph, solver_paths)
+        touching = _take_solve(k, bi, ei, bj, ej, once, overlap, status, iterations, lam,
+                               warm, position, body_rot, elem_params, history_floats,
+                               history_ints, stats, rot_i, origin_i, rot_j, origin_j,
+                               midway, normal, own)
+        if not touching:
+            continue
+        history_ints[k, TOUCHING] = 1
+        _queue_pair(queue, queued, n_queued, k, bi, ei, bj, ej, overlap, normal, point,
+                    position, velocity, angular_velocity, body_mass, body_material,
+                    elem_equal_radius, pair_e_star, pair_interaction, history_floats)
+        n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity,
+                                    elem_equal_radius, history_floats, dt, clip_attraction,
+                                    force, torque, stats, n_owned, with_tangential,
+                                    with_rolling)
+    return n_queued
+
+
 PAIR_SCRATCH_ROWS = 13
 
 
@@ -260,10 +367,11 @@ PAIR_SCRATCH_ROWS = 13
 def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                 elem_reach, elem_centred_sphere, solver_paths, use_gap, pair_e_star,
-                pair_interaction, history_floats, history_ints, extrapolate, tolerance,
-                max_iterations, morph_steps, distance_min_blockiness, dt, clip_attraction,
-                force, torque, stats, n_owned, with_tangential, with_rolling,
-                work, system, morph, scratch, queue, queued):
+                pair_interaction, history_floats, history_ints, extrapolate, batch_warm,
+                tolerance, max_iterations, morph_steps, distance_min_blockiness, dt,
+                clip_attraction, force, torque, stats, n_owned, with_tangential,
+                with_rolling, work, system, morph, scratch, queue, queued, warm_batch,
+                warm_queued):
     """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
     accumulated into force and torque; with_tangential / with_rolling switch Eqs. 16-17 and
     18 (a scene without a term never evaluates it). Rows below n_owned are this rank's
@@ -273,7 +381,10 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     solver_paths: contact.narrow.PLAIN_ONLY or SOME_GENERAL (solver_paths of the element
     table; with PLAIN_ONLY the general solver is not compiled). work,
     system, morph: the narrow-phase workspaces, scratch (PAIR_SCRATCH_ROWS, 3): one pair's
-    poses and vectors."""
+    poses and vectors. With batch_warm, the warm solves of contact.warm_batch's pairs
+    wait in warm_batch (their rows in warm_queued) and are finished WARM_BATCH at a
+    time, or before any other pair reaches the laws' queue, which so stays in the pairs'
+    order (_finish_warm_batch)."""
     rot_i = scratch[0:3]
     rot_j = scratch[3:6]
     origin_i = scratch[6]
@@ -284,6 +395,7 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     point = scratch[11]
     own = scratch[12]
     n_queued = np.int64(0)  # not the literal 0: a callee typed on it compiles twice
+    n_warm = np.int64(0)
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
@@ -293,6 +405,16 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
             if _centred_spheres_apart(position, elem_params, history_floats, history_ints,
                                       k, bi, ei, bj, ej):
                 continue
+            if n_warm > 0:
+                n_queued = _finish_warm_batch(
+                    warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
+                    angular_velocity, body_mass, body_material, elem_params, elem_offset,
+                    elem_rot, elem_equal_radius, solver_paths, pair_e_star,
+                    pair_interaction, history_floats, history_ints, tolerance,
+                    max_iterations, morph_steps, distance_min_blockiness, dt,
+                    clip_attraction, force, torque, stats, n_owned, with_tangential,
+                    with_rolling, work, system, morph, scratch, queue, queued, n_queued)
+                n_warm = 0
             overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
                                      elem_params[ej, 0], normal, point)
             if overlap <= 0.0:
@@ -304,6 +426,21 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
             _forget_rate(history_ints, k)
             continue
         else:
+            warm = history_ints[k, WARM_VALID] != 0
+            batched = batch_warm and warm and batchable(elem_params[ei], elem_params[ej],
+                                                        distance_min_blockiness)
+            if n_warm > 0 and not batched:
+                # the batch first: this pair may reach the laws' queue, and it needs the
+                # scratch rows the batch's re-solves use
+                n_queued = _finish_warm_batch(
+                    warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
+                    angular_velocity, body_mass, body_material, elem_params, elem_offset,
+                    elem_rot, elem_equal_radius, solver_paths, pair_e_star,
+                    pair_interaction, history_floats, history_ints, tolerance,
+                    max_iterations, morph_steps, distance_min_blockiness, dt,
+                    clip_attraction, force, torque, stats, n_owned, with_tangential,
+                    with_rolling, work, system, morph, scratch, queue, queued, n_queued)
+                n_warm = 0
             body_rot_i = body_rot[bi]
             pose_element(body_rot_i, position[bi], elem_rot[ei], elem_offset[ei], rot_i,
                          origin_i)
@@ -327,9 +464,26 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                     history_floats[k, GAP] = max(0.0, gap, axis_bound)
                     _forget_rate(history_ints, k)
                     continue
-            warm = history_ints[k, WARM_VALID] != 0
             lam_start = _warm_start(history_floats, history_ints, k, position[bi],
                                     body_rot_i, midway, extrapolate)
+            if batched:
+                warm_queued[n_warm] = k
+                queue_warm_pair(warm_batch, n_warm, origin_i, rot_i, origin_j, rot_j,
+                                midway, lam_start, elem_params[ei], elem_params[ej],
+                                min(elem_equal_radius[ei], elem_equal_radius[ej]))
+                n_warm += 1
+                if n_warm == WARM_BATCH:
+                    n_queued = _finish_warm_batch(
+                        warm_batch, warm_queued, n_warm, pairs, position, body_rot,
+                        velocity, angular_velocity, body_mass, body_material, elem_params,
+                        elem_offset, elem_rot, elem_equal_radius, solver_paths,
+                        pair_e_star, pair_interaction, history_floats, history_ints,
+                        tolerance, max_iterations, morph_steps, distance_min_blockiness,
+                        dt, clip_attraction, force, torque, stats, n_owned,
+                        with_tangential, with_rolling, work, system, morph, scratch, queue,
+                        queued, n_queued)
+                    n_warm = 0
+                continue
             overlap, status, iterations, lam = solve_element_pair(
                 elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
                 elem_params[ej], origin_j, rot_j, elem_equal_radius[ej],
@@ -359,6 +513,14 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                                     elem_equal_radius, history_floats, dt, clip_attraction,
                                     force, torque, stats, n_owned, with_tangential,
                                     with_rolling)
+    if n_warm > 0:
+        n_queued = _finish_warm_batch(
+            warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
+            angular_velocity, body_mass, body_material, elem_params, elem_offset, elem_rot,
+            elem_equal_radius, solver_paths, pair_e_star, pair_interaction, history_floats,
+            history_ints, tolerance, max_iterations, morph_steps, distance_min_blockiness,
+            dt, clip_attraction, force, torque, stats, n_owned, with_tangential,
+            with_rolling, work, system, morph, scratch, queue, queued, n_queued)
     _flush_pairs(queue, queued, n_queued, pairs, angular_velocity, elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, n_owned,
                  with_tangential, with_rolling)
