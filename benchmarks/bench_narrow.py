@@ -9,6 +9,11 @@
 3. Work-precision: tolerance, iteration cap, morph steps, G vs raw F, cold and warm;
    overlap error against the independent reference (bisection of the reference F along
    the returned normal, every pair; scipy solve of Eq. 12, a subsample) and solves/s.
+4. Warm solves in SIMD batches (contact.warm_batch) against the same solves one at a
+   time (narrow.solve_element_pair in a Numba loop), both from the elements' world
+   poses, surface points included; bed-like pairs (plain n = 4 or 2, aspect ratios up to
+   3, overlaps within +-2 % of the size) moved by 1e-6 ... 1e-4 of the size since their
+   last solve. The batch's figure includes the re-solve of every lane it leaves.
 
     python benchmarks/bench_narrow.py [--pairs 4000] [--repeat 5] [--reference 40]
 """
@@ -27,6 +32,70 @@ from pardem.contact.api import ElementPairBatch
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests" / "contact"))
 import narrow_reference as ref  # noqa: E402
+from test_warm_batch import warm_pairs  # noqa: E402
+from numba import njit  # noqa: E402
+from pardem.contact import warm_batch as wb  # noqa: E402
+
+
+@njit(cache=False)
+def _one_at_a_time(P_i, O_i, R_i, r_i, P_j, O_j, R_j, r_j, X, lam, overlap, tolerance):
+    work, system, morph = np.zeros((narrow.WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8))
+    midway, normal, point = np.zeros(3), np.zeros(3), np.zeros(3)
+    for k in range(P_i.shape[0]):
+        midway[:] = X[k]
+        overlap[k], _, _, _ = narrow.solve_element_pair(
+            P_i[k], O_i[k], R_i[k], r_i[k], P_j[k], O_j[k], R_j[k], r_j[k], midway, lam[k],
+            True, tolerance, 20, 2, 2.0, normal, point, work, system, morph, None)
+
+
+@njit(cache=False)
+def _in_batches(P_i, O_i, R_i, r_i, P_j, O_j, R_j, r_j, X, lam, overlap, tolerance):
+    work, system, morph = np.zeros((narrow.WORK_ROWS, 3)), np.zeros((4, 5)), np.zeros((2, 8))
+    midway, normal, point = np.zeros(3), np.zeros(3), np.zeros(3)
+    batch = np.zeros(wb.WB_ROWS * wb.WARM_BATCH)
+    left = 0
+    for start in range(0, P_i.shape[0], wb.WARM_BATCH):
+        count = min(wb.WARM_BATCH, P_i.shape[0] - start)
+        for c in range(count):
+            k = start + c
+            wb.queue_warm_pair(batch, c, O_i[k], R_i[k], O_j[k], R_j[k], X[k], lam[k],
+                               P_i[k], P_j[k], min(r_i[k], r_j[k]))
+        wb.solve_warm_batch(batch, count, tolerance, 20)
+        for c in range(count):
+            k = start + c
+            overlap[k] = batch[wb.WB_OVERLAP * wb.WARM_BATCH + c]
+            if batch[wb.WB_OK * wb.WARM_BATCH + c] == 0.0:
+                left += 1
+                midway[:] = X[k]
+                overlap[k], _, _, _ = narrow.solve_element_pair(
+                    P_i[k], O_i[k], R_i[k], r_i[k], P_j[k], O_j[k], R_j[k], r_j[k], midway,
+                    lam[k], True, tolerance, 20, 2, 2.0, normal, point, work, system,
+                    morph, None)
+    return left
+
+
+def batched_warm_solves(rng, P, repeat):
+    print(f"\n4. warm solves in SIMD batches of {wb.WARM_BATCH} against one at a time, {P} "
+          f"bed-like pairs, median of {repeat}")
+    print(f"{'n':>4s} {'motion':>6s} {'one at a time /s':>16s} {'batched /s':>12s} "
+          f"{'speed-up':>8s} {'left to scalar':>14s}")
+    for n in (4.0, 2.0):
+        for motion in (1e-6, 1e-5, 1e-4):
+            arrays = [np.array(column) for column in zip(*warm_pairs(rng, P, n, motion,
+                                                                     (-0.02, 0.02)))]
+            rates, left = [], 0
+            for kernel in (_one_at_a_time, _in_batches):
+                overlap = np.zeros(P)
+                kernel(*arrays, overlap, 1e-10)  # compile
+                times = []
+                for _ in range(repeat):
+                    started = time.perf_counter()
+                    result = kernel(*arrays, overlap, 1e-10)
+                    times.append(time.perf_counter() - started)
+                left = result if result is not None else left
+                rates.append(P / np.median(times))
+            print(f"{n:4.0f} {motion:6.0e} {rates[0]:16,.0f} {rates[1]:12,.0f} "
+                  f"{rates[1] / rates[0]:8.2f} {left / P:14.2%}")
 
 
 def make_batch(rng, P, n_range, depth_range=(-6, -1), sign=1.0, aspect=3.0):
@@ -141,7 +210,7 @@ def main(argv=None):
     parser.add_argument("--pairs", type=int, default=4000)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--reference", type=int, default=40, help="pairs checked by the scipy solve")
-    parser.add_argument("--only", choices=("simulation", "separation", "precision"))
+    parser.add_argument("--only", choices=("simulation", "separation", "precision", "batch"))
     args = parser.parse_args(argv)
     rng = np.random.default_rng(2)
     if args.only in (None, "simulation"):
@@ -150,6 +219,8 @@ def main(argv=None):
         separation_error(rng, min(args.pairs, 1000))
     if args.only in (None, "precision"):
         work_precision(rng, args.pairs, args.repeat, args.reference)
+    if args.only in (None, "batch"):
+        batched_warm_solves(rng, args.pairs, args.repeat)
     print(f"\ndefaults: tol {narrow.DEFAULT_TOLERANCE:g}, max_iter {narrow.DEFAULT_MAX_ITERATIONS}, "
           f"morph {narrow.DEFAULT_MORPH_STEPS}, G from n1 >= {narrow.DEFAULT_DISTANCE_MIN_BLOCKINESS:g}")
 
