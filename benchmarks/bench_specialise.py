@@ -8,8 +8,10 @@ needed). The switches are the Simulation's kernel flags: the rolling law evaluat
 the scene's coefficient: 0 for the seed's material, so the physics is unchanged and the
 row is its pure cost), the separation budget off (an exact skip, so again the same
 physics), the warm starts not extrapolated (the same solutions to the Newton tolerance;
-it pays in a bed in motion, --settle 15000) and every blockiness moved 1e-9 off its integer (the same shapes to 1e-9, but
-every power through pow instead of repeated squaring). Then the element-wall sweep's
+it pays in a bed in motion, --settle 15000), the warm solves one at a time instead of in
+SIMD batches (the same results bit for bit: contact.warm_batch) and every blockiness
+moved 1e-9 off its integer (the same shapes to 1e-9, but every power through pow instead
+of repeated squaring, and no batch). Then the element-wall sweep's
 cost: a force evaluation with the bed's wall candidates against one with none (a scene
 without walls). Skipping the tangential law is not a row: without friction the settled bed
 starts to flow, so the step's work changes with the physics. Median of --repeat windows
@@ -29,6 +31,7 @@ VARIANTS = (
     ("+ rolling law evaluated", {"with_rolling": True}),
     ("- separation budget", {"separation_budget": False}),
     ("- extrapolated warm start", {"extrapolate_warm_start": False}),
+    ("- batched warm solves", {"batch_warm_solves": False}),
     ("non-integer n (n + 1e-9)", {BLOCKINESS_NUDGE: 1e-9}),
 )
 
