@@ -30,7 +30,8 @@ so that every root is a square root (narrow.blockiness_root) and every power a p
 import math
 
 from pardem.contact.narrow import (BORDERED_MIN_DET, DENSITY_FLOOR, LAMBDA_STEP_CAP,
-                                   PREDICTED_STEP_FACTOR, SINGULAR_PIVOT, STEP_CAP)
+                                   PREDICTED_STEP_FACTOR, SINGULAR_PIVOT, STEP_CAP,
+                                   plain_taylor)
 from pardem.jit import kernel
 
 # Pairs per batch: WB_ROWS (56) rows of WARM_BATCH float64, 14 KB, beside the contact
@@ -67,6 +68,7 @@ WB_MORE = 55     # 1.0: the column needs the second pass
 WB_ROWS = 56
 
 
+@kernel(inline="always")
 def batchable(p_i, p_j, distance_min_blockiness):
     """True when the pair's warm solve can run in a batch (module docstring)."""
     n = p_i[6]
@@ -76,9 +78,6 @@ def batchable(p_i, p_j, distance_min_blockiness):
             and distance_min_blockiness <= n
             and not (p_i[0] == p_i[2] == p_i[4] and n == 2.0
                      and p_j[0] == p_j[2] == p_j[4]))  # two spheres: the closed form
-
-
-batchable = kernel(inline="always")(batchable)
 
 
 @kernel(inline="always")
@@ -356,27 +355,16 @@ def _lane_newton_step(own_i, framed_j, lam, scale):
 
 
 @kernel(inline="always")
-def _lane_taylor(G, g0, g1, g2, h, e0, e1, e2):
-    """narrow.plain_taylor: (G + g.e + e.H e / 2, g + H e)."""
-    h0 = h[0] * e0 + h[1] * e1 + h[2] * e2
-    h1 = h[1] * e0 + h[3] * e1 + h[4] * e2
-    h2 = h[2] * e0 + h[4] * e1 + h[5] * e2
-    return (G + g0 * e0 + g1 * e1 + g2 * e2 + 0.5 * (h0 * e0 + h1 * e1 + h2 * e2),
-            g0 + h0, g1 + h1, g2 + h2)
-
-
-@kernel(inline="always")
 def _lane_predicted(own_i, framed_j, x, y, z, lam, du0, du1, du2, dlam, scale):
     """plain_midway_newton's exit on a predicted step: the Taylor model's values and
     gradients at the new point, and the point and multiplier."""
     e0 = scale * du0
     e1 = scale * du1
     e2 = scale * du2
-    G_i, gi0, gi1, gi2 = _lane_taylor(own_i[0], own_i[1], own_i[2], own_i[3],
-                                      own_i[4:10], e0, e1, e2)
-    G_j, gj0, gj1, gj2 = _lane_taylor(framed_j[0], framed_j[1], framed_j[2], framed_j[3],
-                                      framed_j[4:10], e0, e1, e2)
-    return G_i, gi0, gi1, gi2, G_j, gj0, gj1, gj2, x + e0, y + e1, z + e2, lam + dlam
+    G_i, gi = plain_taylor(own_i[0], own_i[1:4], own_i[4:10], e0, e1, e2)
+    G_j, gj = plain_taylor(framed_j[0], framed_j[1:4], framed_j[4:10], e0, e1, e2)
+    return (G_i, gi[0], gi[1], gi[2], G_j, gj[0], gj[1], gj[2], x + e0, y + e1, z + e2,
+            lam + dlam)
 
 
 @kernel(inline="always")

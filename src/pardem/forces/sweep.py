@@ -383,8 +383,8 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     system, morph: the narrow-phase workspaces, scratch (PAIR_SCRATCH_ROWS, 3): one pair's
     poses and vectors. With batch_warm, the warm solves of contact.warm_batch's pairs
     wait in warm_batch (their rows in warm_queued) and are finished WARM_BATCH at a
-    time, or before any other pair reaches the laws' queue, which so stays in the pairs'
-    order (_finish_warm_batch)."""
+    time, and before any other pair can reach the laws' queue, which so stays in the
+    pairs' order (_finish_warm_batch)."""
     rot_i = scratch[0:3]
     rot_j = scratch[3:6]
     origin_i = scratch[6]
@@ -399,48 +399,40 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
     for k in range(pairs.shape[0]):
         bi, ei, bj, ej = pairs[k, 0], pairs[k, 1], pairs[k, 2], pairs[k, 3]
         once = 1.0 if bi < n_owned else 0.0  # weight of this pair in the counters
-        if elem_centred_sphere[ei] and elem_centred_sphere[ej]:
+        centred = elem_centred_sphere[ei] and elem_centred_sphere[ej]
+        if centred:
             # two spheres at their bodies' centres: the exact contact in closed form, no
             # rotation, box test or Newton solve, and cheaper than the separation budget
             if _centred_spheres_apart(position, elem_params, history_floats, history_ints,
                                       k, bi, ei, bj, ej):
-                continue
-            if n_warm > 0:
-                n_queued = _finish_warm_batch(
-                    warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
-                    angular_velocity, body_mass, body_material, elem_params, elem_offset,
-                    elem_rot, elem_equal_radius, solver_paths, pair_e_star,
-                    pair_interaction, history_floats, history_ints, tolerance,
-                    max_iterations, morph_steps, distance_min_blockiness, dt,
-                    clip_attraction, force, torque, stats, n_owned, with_tangential,
-                    with_rolling, work, system, morph, scratch, queue, queued, n_queued)
-                n_warm = 0
-            overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
-                                     elem_params[ej, 0], normal, point)
-            if overlap <= 0.0:
-                _set_apart(history_floats, history_ints, k, -overlap)
                 continue
         elif use_gap and _still_apart(history_floats, k, velocity, angular_velocity, bi,
                                       bj, elem_reach[ei], elem_reach[ej], dt):
             stats[STAT_SKIPPED] += once  # no geometry this step: an exact skip, not a guess
             _forget_rate(history_ints, k)
             continue
+        warm = history_ints[k, WARM_VALID] != 0
+        batched = (not centred and batch_warm and warm
+                   and batchable(elem_params[ei], elem_params[ej], distance_min_blockiness))
+        if n_warm == WARM_BATCH or (n_warm > 0 and not batched):
+            # the batch first when it is full, or when this pair may reach the laws'
+            # queue on its own (and needs the scratch rows the batch's re-solves use)
+            n_queued = _finish_warm_batch(
+                warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
+                angular_velocity, body_mass, body_material, elem_params, elem_offset,
+                elem_rot, elem_equal_radius, solver_paths, pair_e_star, pair_interaction,
+                history_floats, history_ints, tolerance, max_iterations, morph_steps,
+                distance_min_blockiness, dt, clip_attraction, force, torque, stats,
+                n_owned, with_tangential, with_rolling, work, system, morph, scratch,
+                queue, queued, n_queued)
+            n_warm = 0
+        if centred:
+            overlap = sphere_contact(position[bi], elem_params[ei, 0], position[bj],
+                                     elem_params[ej, 0], normal, point)
+            if overlap <= 0.0:
+                _set_apart(history_floats, history_ints, k, -overlap)
+                continue
         else:
-            warm = history_ints[k, WARM_VALID] != 0
-            batched = batch_warm and warm and batchable(elem_params[ei], elem_params[ej],
-                                                        distance_min_blockiness)
-            if n_warm > 0 and not batched:
-                # the batch first: this pair may reach the laws' queue, and it needs the
-                # scratch rows the batch's re-solves use
-                n_queued = _finish_warm_batch(
-                    warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
-                    angular_velocity, body_mass, body_material, elem_params, elem_offset,
-                    elem_rot, elem_equal_radius, solver_paths, pair_e_star,
-                    pair_interaction, history_floats, history_ints, tolerance,
-                    max_iterations, morph_steps, distance_min_blockiness, dt,
-                    clip_attraction, force, torque, stats, n_owned, with_tangential,
-                    with_rolling, work, system, morph, scratch, queue, queued, n_queued)
-                n_warm = 0
             body_rot_i = body_rot[bi]
             pose_element(body_rot_i, position[bi], elem_rot[ei], elem_offset[ei], rot_i,
                          origin_i)
@@ -472,17 +464,6 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                                 midway, lam_start, elem_params[ei], elem_params[ej],
                                 min(elem_equal_radius[ei], elem_equal_radius[ej]))
                 n_warm += 1
-                if n_warm == WARM_BATCH:
-                    n_queued = _finish_warm_batch(
-                        warm_batch, warm_queued, n_warm, pairs, position, body_rot,
-                        velocity, angular_velocity, body_mass, body_material, elem_params,
-                        elem_offset, elem_rot, elem_equal_radius, solver_paths,
-                        pair_e_star, pair_interaction, history_floats, history_ints,
-                        tolerance, max_iterations, morph_steps, distance_min_blockiness,
-                        dt, clip_attraction, force, torque, stats, n_owned,
-                        with_tangential, with_rolling, work, system, morph, scratch, queue,
-                        queued, n_queued)
-                    n_warm = 0
                 continue
             overlap, status, iterations, lam = solve_element_pair(
                 elem_params[ei], origin_i, rot_i, elem_equal_radius[ei],
