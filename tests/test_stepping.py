@@ -61,20 +61,24 @@ def test_one_call_and_many_calls_give_the_same_run():
 
 
 @pytest.mark.mpi(min_size=2)
+@pytest.mark.parametrize("native", [True, False])
 @pytest.mark.parametrize("blockiness", [2.0, 4.0])
-def test_fused_steps_on_ranks_follow_the_per_phase_steps_bit_for_bit(blockiness):
-    """K ranks: one kernel call and one Alltoallv a step (the refresh header carries the
-    rebuild wish and the deepest overlap) against separate calls and a separate
-    refresh per phase."""
+def test_fused_steps_on_ranks_follow_the_per_phase_steps_bit_for_bit(blockiness, native):
+    """K ranks: the kernel makes the step's one Alltoallv itself and runs on to the next
+    rebuild (native, parallel.native), or one kernel call and one Alltoallv a step (the
+    refresh header carries the rebuild wish and the deepest overlap), against separate
+    calls and a separate refresh per phase."""
     from mpi4py import MPI
 
     world = MPI.COMM_WORLD
     scene = parse_scene(BED.format(n=blockiness).replace(
         "steps = 1", 'steps = 1\ndecomposition_axis = "z"'))
     fused = Simulation(scene, comm=world)
+    fused.native_exchange = native
     phases = Simulation(scene, comm=world)
     phases.phase_timings = True
     assert fused.domain.parallel
+    assert (fused.domain.kernel_args[10][0] != 0) is True  # Debian's Open MPI allows it
     ghosts = []
     for count in (1, 7, 250, 1000, 742):
         fused.step(count)
@@ -85,6 +89,7 @@ def test_fused_steps_on_ranks_follow_the_per_phase_steps_bit_for_bit(blockiness)
     assert fused.stats.rebuilds == phases.stats.rebuilds > 10
     assert world.allreduce(fused.stats.contacts) == world.allreduce(phases.stats.contacts) > 0
     assert fused.domain.bytes_exchanged == phases.domain.bytes_exchanged > 0
+    assert bool(fused.domain.exchange_counters[1] > 0) is native
     np.testing.assert_array_equal(_state(fused), _state(phases))
 
 

@@ -41,13 +41,13 @@ from pardem.forces.sweep import (STAT_BATCHED, STAT_CONTACTS, STAT_ELASTIC_ENERG
                                  new_stats)
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
+from pardem.parallel.native import NO_NATIVE
 from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, START_UNPACK,
                              advance_general, advance_spheres, begin_step, scratch_arrays,
-                             select_advance,
-                             serial_ghosts, wall_forces)
+                             select_advance, serial_ghosts, wall_forces)
 from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
@@ -324,6 +324,9 @@ class Simulation:
         # run the common warm solves several pairs per SIMD instruction
         # (contact.warm_batch): the scalar solve's results bit for bit, only faster
         self.batch_warm_solves = True
+        # K ranks: the step kernels make the ghost refresh's Alltoallv themselves
+        # (parallel.native, where the MPI allows): no return to Python a step
+        self.native_exchange = True
         self.pair_history = ContactHistory.empty()
         self.wall_history = ContactHistory.empty()
         self._pair_stats = new_stats()
@@ -584,22 +587,37 @@ class Simulation:
                     CLIP_NORMAL_FORCE, self.gravity, self.dt, 0.5 * self.skin,
                     MAX_OVERLAP_FRACTION, self._rotors)
         ghosts = self.domain.kernel_args if self.domain.parallel else serial_ghosts(bodies)
+        if self.domain.parallel and not self.native_exchange:
+            ghosts = ghosts[:10] + (tuple(NO_NATIVE),) + ghosts[11:]
         return bodies, elements, pair_list, walls, settings, self._scratch, ghosts
 
-    def _run_kernel(self, max_steps: int, start: int) -> tuple[int, bool]:
-        """One call of the step kernel; books its time under "forces", takes its
-        counters and stops the run on a blow-up overlap (one rank; K ranks agree on it
-        first). Returns (steps completed, rebuild pending: on K ranks this rank's
-        wish)."""
+    def _run_kernel(self, max_steps: int, start: int) -> tuple[int, bool, tuple | None]:
+        """One call of the step kernel; books its time under "forces" (a native
+        exchange's under "communication"), takes its counters and stops the run on a
+        blow-up overlap (one rank; K ranks agree on it first). Returns (steps completed,
+        rebuild pending: on K ranks this rank's wish, and after a native exchange that
+        stopped the call (another rank wants a rebuild, their deepest overlap), else
+        None)."""
+        counters = self.domain.exchange_counters
+        seconds_before, exchanges_before = counters
         started = time.perf_counter()
-        done, rebuild, failures = self._advance(max_steps, start, *self._kernel_args())
-        self.timings["forces"] += time.perf_counter() - started
+        done, rebuild, failures, exchanged, others_rebuild, others_overlap, code = \
+            self._advance(max_steps, start, *self._kernel_args())
+        exchange = counters[0] - seconds_before
+        self.timings["forces"] += time.perf_counter() - started - exchange
+        self.timings["communication"] += exchange
+        if counters[1] != exchanges_before:
+            self.domain.bytes_exchanged += (int(counters[1] - exchanges_before)
+                                            * self.domain.plan.refresh_bytes_sent)
         self.stats.total_solver_failures += int(failures)
         self.step_index += done
         self.time = self.step_index * self.dt
+        if code != 0:
+            raise RunError(f"MPI_Alltoallv of the ghost refresh failed with MPI error code "
+                           f"{code} at step {self.step_index} on rank {self.domain.rank}")
         # the set-up's evaluation (START_FORCES) is judged by _compute_forces instead
         self._check_overlaps(stop=start != START_FORCES)
-        return done, rebuild
+        return done, rebuild, (bool(others_rebuild), float(others_overlap)) if exchanged else None
 
     def _compute_forces(self) -> None:
         """Forces and torques at the present state (set-up; no step, no kick); bodies
@@ -634,7 +652,7 @@ class Simulation:
         start = START_NEW
         while remaining > 0:
             chunk = min(remaining, CHECK_EVERY - self.step_index % CHECK_EVERY)
-            done, rebuild = self._run_kernel(chunk, start)
+            done, rebuild, _ = self._run_kernel(chunk, start)
             remaining -= done
             start = START_NEW
             if rebuild:
@@ -644,6 +662,34 @@ class Simulation:
                 self.check_health()
 
     def _step_ranks(self, count: int) -> None:
+        """K ranks: one Alltoallv a step, made by the step kernel itself where the MPI
+        allows (parallel.native), else by one kernel call and one Alltoallv a step."""
+        if self.domain.kernel_args[10][0] != 0 and self.native_exchange:
+            self._step_ranks_native(count)
+        else:
+            self._step_ranks_python(count)
+
+    def _step_ranks_native(self, count: int) -> None:
+        """Each stretch between two rebuilds (or health checks) in one kernel call, as on
+        one rank: the call returns after an exchange that asks for a rebuild or reports
+        a blow-up, on every rank after the same one."""
+        remaining = count
+        start = START_NEW
+        while remaining > 0:
+            chunk = min(remaining, CHECK_EVERY - self.step_index % CHECK_EVERY)
+            done, wish, exchange = self._run_kernel(chunk, start)
+            remaining -= done
+            start = START_NEW
+            if exchange is not None:
+                start = START_UNPACK
+                if self._agree(wish, *exchange):
+                    self._rebuild()
+                    start = START_FINISH
+            if done and self.step_index % CHECK_EVERY == 0:
+                self.check_health()
+        self._agree_on_overlap()
+
+    def _step_ranks_python(self, count: int) -> None:
         """K ranks: one kernel call and one Alltoallv a step. A call ends after the
         next step's first half with its ghost refresh message packed (stepping); the
         exchange is also the agreement on rebuilding and on a blow-up overlap. The call
@@ -662,7 +708,7 @@ class Simulation:
                 self._rebuild()
                 start = START_FINISH
             at_end = remaining == 1 or (self.step_index + 1) % CHECK_EVERY == 0
-            done, wish = self._run_kernel(1 if at_end else 2, start)
+            done, wish, _ = self._run_kernel(1 if at_end else 2, start)
             remaining -= done
             begun = not at_end
             if self.step_index % CHECK_EVERY == 0:

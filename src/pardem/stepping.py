@@ -11,12 +11,15 @@ rank `Simulation.step` runs the whole stretch between two rebuilds in one call: 
 Numba dispatch instead of about ten a step, which in a dense sphere bed was a fifth of
 the step (benchmarks/README.md, "Fused steps").
 
-On K ranks (`ghosts` from Domain.bind_ghosts) a call stops after each first half, once
-it has packed the ghost refresh message with its header (pardem.parallel.refresh: this
-rank's wish to rebuild, its deepest overlap); the caller makes the one Alltoallv of the
-step and goes on with START_UNPACK (the ghosts' new state, then forces, the closing
-kick and the next first half) or, when some rank wants it, rebuilds and goes on with
-START_FINISH. One kernel call and one collective a step.
+On K ranks (`ghosts` from Domain.bind_ghosts) each first half ends by packing the ghost
+refresh message with its header (pardem.parallel.refresh: this rank's wish to rebuild,
+its deepest overlap). Where the MPI allows it (pardem.parallel.native) the kernel makes
+the step's one Alltoallv itself, unpacks and goes on, so a call runs the whole stretch
+between two rebuilds as on one rank; it returns when some rank wants a rebuild (the
+caller rebuilds and goes on with START_FINISH). Otherwise the call stops after the
+packing; the caller makes the Alltoallv and goes on with START_UNPACK (the ghosts' new
+state, then forces, the closing kick and the next first half) or rebuilds. One
+collective a step either way.
 
 The two variants are one inlined loop (`_advance`) with a constant that picks the pair
 sweep (forces.sweep): Numba drops the other branch inside the inlined body, so the sphere
@@ -36,7 +39,8 @@ from pardem.forces.sweep import (PAIR_SCRATCH_ROWS, SPHERE_SCRATCH_ROWS, STAT_FA
                                  STAT_MAX_OVERLAP_RATIO, WALL_SCRATCH_ROWS, _pair_sweep,
                                  _sphere_pair_sweep, _wall_sweep, reset_stats)
 from pardem.jit import kernel
-from pardem.parallel.refresh import pack_refresh, unpack_refresh
+from pardem.parallel.native import NO_NATIVE, alltoallv_doubles
+from pardem.parallel.refresh import pack_refresh, read_headers, unpack_refresh
 from pardem.shapes.quaternion import quats_to_matrices
 
 # Where a call starts (argument `start`).
@@ -174,7 +178,7 @@ def _end(bodies, pair_list, walls, settings):
 def _pack(ghosts, rebuild, pair_list, walls):
     """The ghost refresh message of this rank (K ranks; nothing on one)."""
     (parallel, targets, send_rows, send_row_start, send_at, recv_row_start, recv_at, rank,
-     send_buffer, recv_buffer) = ghosts
+     send_buffer, recv_buffer, native, layout, exchange_counters) = ghosts
     if parallel:
         pack_refresh(targets, send_rows, send_row_start, send_at, rank,
                      1.0 if rebuild else 0.0, _deepest_overlap(pair_list, walls),
@@ -182,10 +186,24 @@ def _pack(ghosts, rebuild, pair_list, walls):
 
 
 @kernel(inline="always")
+def _exchange(ghosts):
+    """K ranks with a native exchange: the packed messages' Alltoallv, then what the
+    others' headers say. Returns (MPI's error code, another rank wants a rebuild, their
+    deepest overlap ratio)."""
+    (parallel, targets, send_rows, send_row_start, send_at, recv_row_start, recv_at, rank,
+     send_buffer, recv_buffer, native, layout, exchange_counters) = ghosts
+    send_counts, send_displs, recv_counts, recv_displs = layout
+    code = alltoallv_doubles(native, send_buffer, send_counts, send_displs, recv_buffer,
+                             recv_counts, recv_displs, exchange_counters)
+    rebuild, overlap = read_headers(recv_buffer, recv_at, rank)
+    return code, rebuild, overlap
+
+
+@kernel(inline="always")
 def _unpack(ghosts, bodies):
     """The ghosts' new state from the refresh message that arrived (K ranks)."""
     (parallel, targets, send_rows, send_row_start, send_at, recv_row_start, recv_at, rank,
-     send_buffer, recv_buffer) = ghosts
+     send_buffer, recv_buffer, native, layout, exchange_counters) = ghosts
     unpack_refresh(recv_buffer, recv_row_start, recv_at, rank, bodies[0], targets)
 
 
@@ -196,6 +214,8 @@ def _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scr
     failures = 0.0
     forces_due = start != START_NEW
     parallel = ghosts[0]
+    native = ghosts[10][0] != 0
+    max_overlap_ratio = settings[10]
     if start == START_UNPACK:
         _unpack(ghosts, bodies)
     while True:
@@ -205,18 +225,29 @@ def _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scr
             moved = _begin(bodies, settings)
             if parallel:
                 _pack(ghosts, moved, pair_list, walls)
-                return done, moved, failures
-            if moved:
-                return done, True, failures
+                if not native:
+                    return done, moved, failures, False, False, 0.0, 0
+                code, others_rebuild, others_overlap = _exchange(ghosts)
+                if code != 0 or moved or others_rebuild or others_overlap > max_overlap_ratio:
+                    return done, moved, failures, True, others_rebuild, others_overlap, code
+                _unpack(ghosts, bodies)
+            elif moved:
+                return done, True, failures, False, False, 0.0, 0
         forces_due = False
         failures += _forces(bodies, elements, pair_list, walls, settings, scratch, spheres)
         if start == START_FORCES:
-            return 0, False, failures
+            return 0, False, failures, False, False, 0.0, 0
         done += 1
         if _end(bodies, pair_list, walls, settings):
             _pack(ghosts, False, pair_list, walls)  # the others learn of the blow-up
+            # natively, in the exchange the others make next in this call; after the
+            # call's last step they make none, and the caller's end-of-call agreement
+            # (or the next call's first exchange) tells them
+            if parallel and native and done < max_steps:
+                code, others_rebuild, others_overlap = _exchange(ghosts)
+                return done, False, failures, True, others_rebuild, others_overlap, code
             break
-    return done, False, failures
+    return done, False, failures, False, False, 0.0, 0
 
 
 @kernel
@@ -224,8 +255,9 @@ def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settin
                     ghosts):
     """Up to max_steps steps of a scene whose elements are all spheres (forces.sweep's
     _sphere_pair_sweep: the solver settings and workspaces are unused). Returns (steps
-    completed, rebuild pending, solver failures summed over the steps). The arguments
-    are tuples (Simulation._kernel_args):
+    completed, rebuild pending, solver failures summed over the steps, exchanged,
+    others_rebuild, others_overlap, mpi_code); the last four are the native exchange's
+    (K ranks, below). The arguments are tuples (Simulation._kernel_args):
 
         bodies    (n_owned, position, velocity, quaternion, angular_momentum, force,
                    torque, inv_mass, inv_inertia, mass, material, predicted_velocity,
@@ -244,12 +276,21 @@ def advance_spheres(max_steps, start, bodies, elements, pair_list, walls, settin
                    of the bodies, None when all are tops: no NO_SQUISH rotor compiled)
         scratch   scratch_arrays()
         ghosts    (parallel, targets, send_rows, send_row_start, send_at,
-                   recv_row_start, recv_at, rank, send_buffer, recv_buffer):
-                   Domain.bind_ghosts on K ranks, serial_ghosts() on one
+                   recv_row_start, recv_at, rank, send_buffer, recv_buffer, native,
+                   layout, exchange_counters): Domain.bind_ghosts on K ranks,
+                   serial_ghosts() on one; native: parallel.native.NativeExchange as a
+                   tuple (zeros: none), layout: the refresh message's int32 counts and
+                   displacements (GhostPlan.refresh_layout), exchange_counters: (2,)
+                   float64 the native exchange adds its seconds and its count to
 
-    On K ranks a call returns after the first half that follows its last complete
-    step (done < max_steps), with the refresh message packed; `rebuild pending` is then
-    this rank's own wish.
+    On K ranks without a native exchange a call returns after the first half that
+    follows its last complete step (done < max_steps), with the refresh message packed;
+    `rebuild pending` is then this rank's own wish. With one, the call makes the
+    Alltoallv itself and goes on, and returns early (`exchanged`) only after an exchange
+    that asks for a rebuild (this rank's wish: `rebuild pending`, another's:
+    `others_rebuild`), reports an overlap beyond the blow-up limit (`others_overlap`, or
+    this rank's own blow-up) or failed (`mpi_code`, MPI's error code); every rank sees
+    the same headers, so all return after the same exchange.
     """
     return _advance(max_steps, start, bodies, elements, pair_list, walls, settings, scratch,
                     ghosts, True)
@@ -284,9 +325,10 @@ def serial_ghosts(bodies: tuple) -> tuple:
     position, quaternion, predicted_velocity, predicted_angular_velocity = (
         bodies[1], bodies[3], bodies[11], bodies[12])
     no_rows = np.zeros(1, dtype=np.int64)
+    no_layout = np.zeros(1, dtype=np.int32)
     return (False, (position, quaternion, predicted_velocity, predicted_angular_velocity),
             no_rows[:0], no_rows, no_rows[:0], no_rows, no_rows[:0], 0, np.empty(0),
-            np.empty(0))
+            np.empty(0), tuple(NO_NATIVE), (no_layout,) * 4, np.zeros(2))
 
 
 def select_advance(elem_params: np.ndarray):

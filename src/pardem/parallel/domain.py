@@ -16,6 +16,7 @@ import numpy as np
 
 from pardem.contact.history import ContactHistory
 from pardem.errors import InputError, RunError
+from pardem.parallel.native import NO_NATIVE, native_exchange
 from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
 
 DOMAIN_MARGIN = 0.5  # without a container: the bodies' span grown by this on each side
@@ -47,6 +48,9 @@ class Domain:
         self.plan = None
         self.kernel_args: tuple = ()  # the step kernels' `ghosts` (bind_ghosts)
         self.bytes_exchanged = 0
+        # the step kernels make the refresh's Alltoallv themselves (parallel.native)
+        self.native = native_exchange(self.comm) if self.comm is not None else None
+        self.exchange_counters = np.zeros(2)  # that Alltoallv's seconds and count
 
     @property
     def parallel(self) -> bool:
@@ -123,7 +127,8 @@ class Domain:
 
     def bind_ghosts(self, arrays: dict[str, np.ndarray]) -> None:
         """After redistribute: the body arrays (owned rows, then ghosts) that the ghost
-        refresh writes the owners' state into."""
+        refresh writes the owners' state into, and what lets the step kernels make the
+        refresh's Alltoallv themselves where this MPI allows it (parallel.native)."""
         if self.comm is None:
             return
         from pardem.parallel.exchange import refresh_views
@@ -131,7 +136,9 @@ class Domain:
         plan = self.plan
         self.kernel_args = (True, refresh_views(plan, arrays), plan.send_rows,
                             plan.send_row_start, plan.send_at, plan.recv_row_start,
-                            plan.recv_at, self.rank, plan.send_buffer, plan.recv_buffer)
+                            plan.recv_at, self.rank, plan.send_buffer, plan.recv_buffer,
+                            tuple(self.native or NO_NATIVE),
+                            plan.refresh_layout, self.exchange_counters)
 
     def refresh_ghosts(self, rebuild: bool = False, overlap: float = 0.0) -> tuple[bool, float]:
         """The ghosts' pose and predicted velocities from their owners (the arrays of

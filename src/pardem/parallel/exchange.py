@@ -271,6 +271,9 @@ class GhostPlan:
     send_buffer: np.ndarray = field(default_factory=lambda: np.empty(0))
     recv_buffer: np.ndarray = field(default_factory=lambda: np.empty(0))
     refresh_messages: tuple = ()  # the Alltoallv's buffer specs
+    # the same as int32 (send counts, send displacements, receive counts, receive
+    # displacements), for a kernel that makes the Alltoallv itself (parallel.native)
+    refresh_layout: tuple = ()
     header_at: tuple[int, ...] = ()  # where the other ranks' headers are in recv_buffer
 
     @property
@@ -364,6 +367,8 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
     plan.refresh_messages = (
         [plan.send_buffer, (send_length.tolist(), plan.send_at.tolist()), MPI.DOUBLE],
         [plan.recv_buffer, (recv_length.tolist(), plan.recv_at.tolist()), MPI.DOUBLE])
+    plan.refresh_layout = tuple(np.ascontiguousarray(a, dtype=np.int32) for a in
+                                (send_length, plan.send_at, recv_length, plan.recv_at))
     plan.full_row_bytes = row_bytes
     return with_ghosts
 

@@ -58,6 +58,19 @@ def unpack_refresh(buffer, recv_row_start, recv_at, rank, n_owned, targets):
                     at += 1
 
 
+@kernel(inline="always")
+def read_headers(buffer, recv_at, rank):
+    """From the messages that arrived: (another rank wants a rebuild, the deepest
+    overlap ratio the others reported)."""
+    rebuild = 0.0
+    overlap = 0.0
+    for s in range(recv_at.size):
+        if s != rank:
+            rebuild = max(rebuild, buffer[recv_at[s] + HEADER_REBUILD])
+            overlap = max(overlap, buffer[recv_at[s] + HEADER_OVERLAP])
+    return rebuild > 0.0, overlap
+
+
 @kernel
 def pack_refresh_call(targets, send_rows, send_row_start, send_at, rank, rebuild, overlap,
                       buffer):
