@@ -3,6 +3,10 @@ bytes and ghosts exchanged per step, imbalance.
 
     .venv/bin/python benchmarks/bench_scaling.py SCENE.toml --settle 30000 --steps 2000
     scripts/mpirun -n 2 .venv/bin/python benchmarks/bench_scaling.py SCENE.toml ...
+        [--python-exchange]
+
+--python-exchange: one kernel call and one mpi4py Alltoallv a step, instead of the
+kernel making the Alltoallv itself (pardem.parallel.native), to compare the two.
 
 The first call settles the bed (--settle steps, on whatever ranks it runs) and writes
 SCENE.settled.restart.h5 beside /tmp; every call then restarts from that checkpoint, so
@@ -25,12 +29,14 @@ def main() -> None:
     parser.add_argument("scene")
     parser.add_argument("--settle", type=int, default=30000)
     parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--python-exchange", action="store_true")
     add_phases_option(parser)
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
     scene = load_scene(args.scene)
     sim = Simulation.from_checkpoint(scene, settled_checkpoint(scene, args.scene, args.settle, comm),
                                      comm=comm)
+    sim.native_exchange = not args.python_exchange
     sim.step(10)  # compile, first rebuild
     sim.phase_timings = args.phases
     sim.balance()  # as a run does every balance_every (the checkpoint's slabs may be from another rank count)
@@ -48,7 +54,8 @@ def main() -> None:
     contacts = sim.contact_count()
     total_bodies = sum(comm.allgather(sim.bodies.n_owned))
     if comm.rank == 0:
-        print(f"{args.scene}: {comm.size} rank(s), {total_bodies} bodies, {contacts} contacts: "
+        exchange = " (Python exchange)" if args.python_exchange and comm.size > 1 else ""
+        print(f"{args.scene}: {comm.size} rank(s){exchange}, {total_bodies} bodies, {contacts} contacts: "
               f"{elapsed / args.steps * 1e3:.3f} ms/step, "
               f"{args.steps * total_bodies / elapsed / 1e6:.3f} M particle-steps/s; "
               f"communication {share['communication']:.1%}, forces {share['forces']:.1%}, "

@@ -185,3 +185,38 @@ def test_only_the_root_rank_prints(capsys):
     Console(verbosity=2, is_root=False).info("x")
     Console(verbosity=2, is_root=False).error("x")
     assert capsys.readouterr() == ("", "")
+
+
+BLOCKED_INSERTION = """
+[simulation]
+steps = 1
+dt = 1e-6
+[shapes.ball]
+kind = "superquadric"
+semi_axes = [0.0025, 0.0025, 0.0025]
+blockiness = [2.0, 2.0]
+[shapes.boulder]
+kind = "superquadric"
+semi_axes = [0.0105, 0.0105, 0.0105]
+blockiness = [2.0, 2.0]
+[[particles]]
+shape = "boulder"
+position = [0.01, 0.01, 0.01]
+[[insert]]
+shape = "ball"
+count = 1
+region = [[0.0, 0.0, 0.0], [0.02, 0.02, 0.02]]
+seed = 3
+"""
+
+
+def test_an_insertion_its_region_cannot_take_is_one_line_exit_2(tmp_path, capsys):
+    """The boulder fills the region but its corners, and no ball fits there: the scene
+    asks for more than it leaves room for (bad input), not a failed run."""
+    scene = _write(tmp_path, BLOCKED_INSERTION)
+    assert main(["run", scene, "--out", str(tmp_path / "out.h5")]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.startswith(f"{scene}: insert[0].count: placed 0 of 1 bodies after ")
+    assert captured.err.endswith("random candidates; enlarge the region or lower the count\n")
+    assert len(captured.err.splitlines()) == 1
+    assert not (tmp_path / "out.h5").exists()

@@ -207,8 +207,8 @@ class InsertionFailed(Exception):
     """An insertion could not place all its bodies within its attempt budget."""
 
     def __init__(self, index: int, placed: int, wanted: int, attempts: int):
-        super().__init__(f"insert[{index}]: placed {placed} of {wanted} bodies after "
-                         f"{attempts} random candidates; enlarge the region or lower the count")
+        super().__init__(f"placed {placed} of {wanted} bodies after {attempts} random "
+                         f"candidates; enlarge the region or lower the count")
         self.index, self.placed, self.wanted = index, placed, wanted
 
 

@@ -490,8 +490,8 @@ class Simulation:
             ins_pos, ins_principal, ins_shape = insert_bodies(
                 np.asarray(positions, dtype=np.float64).reshape(-1, 3), fixed_principal,
                 np.asarray(shapes, dtype=np.int64), requests, self.elements)
-        except InsertionFailed as exc:
-            raise RunError(f"{scene.file}: {exc}") from None
+        except InsertionFailed as exc:  # the scene asks for more than its region takes
+            raise InputError(scene.file, f"insert[{exc.index}].count", str(exc)) from None
         # inserted orientations are drawn as principal quaternions; convert to own frame
         q_a = self.table.shape_principal_quat[ins_shape]
         ins_own = np.empty_like(ins_principal)
