@@ -928,7 +928,9 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
     first_step = sim.step_index
     if restart is not None and first_step >= steps:
         say(f"pardem: the checkpoint is at step {first_step}, the scene's end is step "
-            f"{steps}: nothing is left to run (raise the scene's t_end or steps to go on)")
+            f"{steps}: nothing is left to run (raise the scene's t_end or steps to go on); "
+            f"no output written")
+        return sim
     output_every = max(1, int(round(scene.simulation.output_every / sim.dt)))
     balance_every = (int(round(scene.simulation.balance_every / sim.dt))
                      if scene.simulation.balance_every > 0 and comm.size > 1 else 0)

@@ -252,6 +252,51 @@ def test_a_restarted_run_reports_the_rate_of_its_own_steps(tmp_path, monkeypatch
     assert started_at == [FIRST_LEG]
 
 
+def test_a_restart_never_replaces_an_existing_output(tmp_path, capsys):
+    """A restart writes only the frames after its checkpoint, so an --out (or the scene's
+    output) that exists, e.g. the run before the checkpoint, is refused with exit 2 and
+    left as it was."""
+    from pardem.cli import main
+
+    scene_file = tmp_path / "bed.toml"
+    scene_file.write_text(BED.replace("steps = 3000", "steps = 20"))
+    sim = Simulation(parse_scene(scene_file.read_text()))
+    sim.step(10)
+    write_checkpoint(tmp_path / "bed.restart.h5", sim)
+    earlier = tmp_path / "bed.h5"
+    earlier.write_bytes(b"the frames before the checkpoint")
+    for out in (earlier, tmp_path / "bed.restart.h5"):
+        before = out.read_bytes()
+        assert main(["-q", "run", str(scene_file), "--restart",
+                     str(tmp_path / "bed.restart.h5"), "--out", str(out)]) == 2
+        assert capsys.readouterr().err == (
+            f"{out}: exists; a restart writes only the frames after the checkpoint and "
+            "would replace it: name a new file with --out\n")
+        assert out.read_bytes() == before
+    assert main(["-q", "run", str(scene_file), "--restart", str(tmp_path / "bed.restart.h5"),
+                 "--out", str(tmp_path / "more.h5")]) == 0
+    with open_output(tmp_path / "more.h5") as output:
+        assert output.frames == [20]
+
+
+def test_a_restart_at_the_scenes_end_runs_nothing_and_writes_no_output(tmp_path, capsys):
+    import pardem.simulation as simulation
+    from pardem.cli.console import Console
+
+    scene = parse_scene(BED.replace("steps = 3000", "steps = 10"))
+    sim = Simulation(scene)
+    sim.step(10)
+    write_checkpoint(tmp_path / "bed.restart.h5", sim)
+    resumed = simulation.run(scene, str(tmp_path / "more.h5"), str(tmp_path / "bed.restart.h5"),
+                             Console(verbosity=1, is_root=True))
+    assert resumed.step_index == 10
+    assert not (tmp_path / "more.h5").exists() and not (tmp_path / "more.restart.h5").exists()
+    captured = capsys.readouterr()
+    assert ("the checkpoint is at step 10, the scene's end is step 10: nothing is left to "
+            "run (raise the scene's t_end or steps to go on); no output written"
+            in captured.out + captured.err)
+
+
 def test_bad_restart_files_are_refused_with_one_line(tmp_path):
     scene_file = tmp_path / "bed.toml"
     scene_file.write_text(BED)

@@ -34,6 +34,11 @@ def run_scene(scene: Scene, out: str | None, restart: str | None, console: Conso
     folder = Path(out).parent
     if not folder.is_dir():
         raise InputError(out, "", f"cannot write: folder '{folder}' does not exist")
+    if restart is not None and Path(out).exists():
+        # a restart writes only the frames after its checkpoint: replacing this file
+        # (most often the run before the checkpoint, or the checkpoint) would lose data
+        raise InputError(out, "", "exists; a restart writes only the frames after the "
+                         "checkpoint and would replace it: name a new file with --out")
     choice = choose_time_step(scene)
     if choice.warning:
         console.warn(choice.warning)
