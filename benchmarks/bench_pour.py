@@ -62,6 +62,7 @@ def main() -> None:
     total_started = time.perf_counter()
     while sim.step_index < steps:
         before = dict(sim.timings)
+        window_start = sim.step_index
         t0 = time.perf_counter()
         window_end = min(steps, sim.step_index + args.window)
         while sim.step_index < window_end:
@@ -75,7 +76,7 @@ def main() -> None:
         share = {k: (sim.timings[k] - before[k]) / elapsed for k in before}
         rest = share["communication"] if comm.size > 1 else 1.0 - sum(share.values())
         contacts = sim.contact_count()
-        say(f"{sim.step_index:7d} {args.window * n / elapsed / 1e6:13.3f} {contacts:8d} "
+        say(f"{sim.step_index:7d} {(sim.step_index - window_start) * n / elapsed / 1e6:13.3f} {contacts:8d} "
             f"{sim.stats.wall_contacts:6d} {sim.stats.total_solver_failures:5d} "
             f"{share['neighbours']:6.1%} {share['forces']:6.1%} {share['integration']:6.1%} "
             f"{rest:6.1%}", flush=True)

@@ -644,50 +644,39 @@ class Simulation:
         elif self.domain.parallel:
             self._step_ranks(count)
         else:
-            self._step_one_rank(count)
+            self._step_stretches(count)
 
-    def _step_one_rank(self, count: int) -> None:
-        """Every stretch between two rebuilds (or health checks) in one kernel call."""
+    def _step_stretches(self, count: int) -> None:
+        """Every stretch between two rebuilds (or health checks) in one kernel call. On
+        K ranks with a native exchange (parallel.native) the same: a call returns after
+        an exchange that asks for a rebuild or reports a blow-up, on every rank after
+        the same one, and the ranks agree on it here."""
         remaining = count
         start = START_NEW
         while remaining > 0:
             chunk = min(remaining, CHECK_EVERY - self.step_index % CHECK_EVERY)
-            done, rebuild, _ = self._run_kernel(chunk, start)
+            done, rebuild, exchange = self._run_kernel(chunk, start)
             remaining -= done
             start = START_NEW
+            if exchange is not None:
+                start = START_UNPACK  # the message arrived; unpacked unless rebuilding
+                rebuild = self._agree(rebuild, *exchange)
             if rebuild:
                 self._rebuild()
                 start = START_FINISH  # the step in progress goes on with its forces
             if done and self.step_index % CHECK_EVERY == 0:
                 self.check_health()
+        if self.domain.parallel:
+            self._agree_on_overlap()
 
     def _step_ranks(self, count: int) -> None:
         """K ranks: one Alltoallv a step, made by the step kernel itself where the MPI
-        allows (parallel.native), else by one kernel call and one Alltoallv a step."""
-        if self.domain.kernel_args[10][0] != 0 and self.native_exchange:
-            self._step_ranks_native(count)
+        allows (parallel.native: the one-rank loop), else by one kernel call and one
+        Alltoallv a step."""
+        if self.domain.native is not None and self.native_exchange:
+            self._step_stretches(count)
         else:
             self._step_ranks_python(count)
-
-    def _step_ranks_native(self, count: int) -> None:
-        """Each stretch between two rebuilds (or health checks) in one kernel call, as on
-        one rank: the call returns after an exchange that asks for a rebuild or reports
-        a blow-up, on every rank after the same one."""
-        remaining = count
-        start = START_NEW
-        while remaining > 0:
-            chunk = min(remaining, CHECK_EVERY - self.step_index % CHECK_EVERY)
-            done, wish, exchange = self._run_kernel(chunk, start)
-            remaining -= done
-            start = START_NEW
-            if exchange is not None:
-                start = START_UNPACK
-                if self._agree(wish, *exchange):
-                    self._rebuild()
-                    start = START_FINISH
-            if done and self.step_index % CHECK_EVERY == 0:
-                self.check_health()
-        self._agree_on_overlap()
 
     def _step_ranks_python(self, count: int) -> None:
         """K ranks: one kernel call and one Alltoallv a step. A call ends after the
