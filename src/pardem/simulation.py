@@ -96,13 +96,14 @@ def _compile_pair_laws(bodies: tuple, elements: tuple, pair_list: tuple, setting
     sweep passes it (the advance kernels' tuples, stepping): it is compiled here, for the
     step kernel's types, while the helper compiles the solver."""
     # the tuples' layout is stepping.advance_spheres'
-    n_owned, _, _, _, _, force, torque, *_, predicted_angular_velocity, _, _ = bodies
+    (n_owned, _, _, _, _, force, torque, inv_mass, inv_inertia, *_, predicted_angular_velocity,
+     _, _) = bodies
     _, _, _, elem_equal_radius, _, _, _ = elements
     pairs, history_floats, _, _, _, _, pair_stats, _, _ = pair_list
     _, _, _, _, with_tangential, with_rolling, clip_attraction, _, dt, *_ = settings
     *_, queue, queued, _, _ = scratch
-    _flush_pairs(queue, queued, np.int64(0), pairs, predicted_angular_velocity,
-                 elem_equal_radius, history_floats, dt, clip_attraction, force, torque,
+    _flush_pairs(queue, queued, np.int64(0), pairs, predicted_angular_velocity, inv_mass,
+                 inv_inertia, elem_equal_radius, history_floats, dt, clip_attraction, force, torque,
                  pair_stats, n_owned, with_tangential, with_rolling)
 
 

@@ -91,7 +91,8 @@ def _wall_forces(bodies, elements, walls, settings, scratch):
     work, system, morph, pair_scratch, wall_scratch, queue, queued, warm_batch, warm_queued = scratch
     reset_stats(wall_stats)
     _wall_sweep(wall_candidates, position, body_rot, predicted_velocity,
-                predicted_angular_velocity, body_mass, body_material, elem_params,
+                predicted_angular_velocity, inv_mass, inv_inertia, body_mass, body_material,
+                elem_params,
                 elem_offset, elem_rot, elem_equal_radius, elem_centred_sphere, wall_point,
                 wall_normal, wall_e_star, wall_interaction, wall_history_floats,
                 wall_history_ints, dt, clip_attraction, force, torque, wall_stats,
@@ -132,7 +133,8 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
     reset_stats(pair_stats)
     if spheres:
         _sphere_pair_sweep(pairs, position, body_rot, predicted_velocity,
-                           predicted_angular_velocity, body_mass, body_material, elem_params,
+                           predicted_angular_velocity, inv_mass, inv_inertia, body_mass,
+                           body_material, elem_params,
                            elem_offset, elem_rot, elem_equal_radius, elem_reach,
                            elem_centred_sphere, use_gap, pair_e_star, pair_interaction,
                            pair_history_floats, pair_history_ints, dt, clip_attraction,
@@ -140,7 +142,8 @@ def _forces(bodies, elements, pair_list, walls, settings, scratch, spheres):
                            with_rolling, pair_scratch, queue, queued)
     else:
         _pair_sweep(pairs, position, body_rot, predicted_velocity, predicted_angular_velocity,
-                    body_mass, body_material, elem_params, elem_offset, elem_rot,
+                    inv_mass, inv_inertia, body_mass, body_material, elem_params, elem_offset,
+                    elem_rot,
                     elem_equal_radius, elem_reach, elem_centred_sphere, solver_paths,
                     use_gap, pair_e_star, pair_interaction,
                     pair_history_floats, pair_history_ints, extrapolate, batch_warm, tolerance,

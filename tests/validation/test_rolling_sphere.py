@@ -51,3 +51,67 @@ def test_rolling_sphere_decelerates(mu_r):
     assert abs(expected / (-mu_r * G / 1.4) - 1) < 0.005  # the delta correction is small
     assert np.abs(slip).max() < 1e-3 * v0                 # rolls without slip
     assert v[-1] > 0.5 * v0
+
+
+def _sphere_on_floor(mu_r, dt, velocity=(0.0, 0.0, 0.0), angular_velocity=(0.0, 0.0, 0.0)):
+    r, m = RADIUS, sphere_mass()
+    delta = (3.0 * m * G / (4.0 * e_star_wall() * math.sqrt(r))) ** (2.0 / 3.0)
+    inter = [{"materials": ["grain", "wall"], "friction": 0.3, "rolling_friction": mu_r,
+              "damping_normal": 0.3, "damping_tangential": 0.3}]
+    return make_sim(dt, shapes={"ball": sphere_shape()}, gravity=(0.0, 0.0, -G),
+                    particles=[{"shape": "ball", "position": [0.0, 0.0, r - delta],
+                                "velocity": list(velocity),
+                                "angular_velocity": list(angular_velocity)}],
+                    walls=[{"point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0],
+                            "material": "wall"}],
+                    interactions=inter)
+
+
+def test_spinning_sphere_stops_at_the_predicted_time_and_stays_stopped():
+    """A sphere spinning about the floor's normal: the contact point is on the spin axis,
+    so only Eq. 18 acts, a constant torque mu_r R m g against I = 2/5 m R^2: the spin
+    falls linearly at mu_r g / (0.4 R) and stops at t_s = 0.4 R w0 / (mu_r g). Then it
+    must stay at zero. Eq. 18 uncapped would reverse it every step and leave it
+    spinning back and forth at mu_r g dt / (0.4 R) = 4.9e-3 rad/s here (the limit cycle
+    the cap in forces.rolling removes)."""
+    mu_r, w0, dt = 0.1, 5.0, 5e-6
+    sim = _sphere_on_floor(mu_r, dt, angular_velocity=(0.0, 0.0, w0))
+    rate = mu_r * G / (0.4 * RADIUS)
+    t_stop = w0 / rate
+    t, w = [], []
+    while sim.time < 0.8 * t_stop:
+        sim.step(20)
+        sim.bodies.refresh_angular_velocity()
+        t.append(sim.time)
+        w.append(sim.bodies.angular_velocity[0, 2])
+    slope = np.polyfit(t[len(t) // 10:], w[len(w) // 10:], 1)[0]
+    assert abs(-slope / rate - 1) < 2e-3, (slope, rate)
+    sim.step(int(round(0.4 * t_stop / dt)))
+    jitter = []
+    for _ in range(200):
+        sim.step(1)
+        sim.bodies.refresh_angular_velocity()
+        jitter.append(np.linalg.norm(sim.bodies.angular_velocity[0]))
+    assert max(jitter) < 1e-9 * w0, max(jitter)
+
+
+def test_rolling_sphere_comes_to_rest():
+    """The rolling sphere of test_rolling_sphere_decelerates, slow enough to stop within
+    the run (at v0 / (mu_r g / 1.4) = 29 ms), where it stays, after rolling
+    v0^2 / (2 mu_r g / 1.4). It keeps a creep of 2.0e-5 v0 (measured): the rolling
+    torque, the tangential spring and the end-of-step velocity prediction
+    (integrator.predict_velocities, which extrapolates with the last torque) settle into
+    a period-2 cycle with the predicted spin just above the cap's threshold. Eq. 18
+    uncapped crept at 3.8e-4 v0 (7.6e-6 m/s)."""
+    mu_r, v0, dt = 0.1, 0.02, 5e-6
+    lever = RADIUS
+    sim = _sphere_on_floor(mu_r, dt, velocity=(v0, 0.0, 0.0),
+                           angular_velocity=(0.0, v0 / lever, 0.0))
+    sim.step(int(round(0.06 / dt)))
+    b = sim.bodies
+    b.refresh_angular_velocity()
+    assert np.linalg.norm(b.velocity[0]) < 1e-4 * v0
+    assert np.linalg.norm(b.angular_velocity[0]) < 1e-4 * v0 / lever
+    stopped_at = b.position[0, 0]
+    expected = v0 * v0 / (2.0 * mu_r * G / 1.4)  # distance rolled at constant deceleration
+    assert abs(stopped_at / expected - 1) < 0.01, (stopped_at, expected)

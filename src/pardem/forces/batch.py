@@ -103,12 +103,13 @@ def evaluate_queue(queue, n, dt, clip_attraction, with_tangential):
 
 
 @kernel(inline="always")
-def queued_result(queue, c, history, omega_x, omega_y, omega_z, with_tangential,
-                  with_rolling):
+def queued_result(queue, c, history, omega_x, omega_y, omega_z, inv_moment_sum, dt,
+                  with_tangential, with_rolling):
     """Queued contact c after evaluate_queue: its new tangential history written back
     into `history` (its row; only with the tangential law) and (F, T_i, T_j) as nine
     scalars: the force on j and the torques about the two centres of mass
-    (forces.pair.contact_torques; omega = w_j - w_i for the rolling law)."""
+    (forces.pair.contact_torques; omega = w_j - w_i and inv_moment_sum, the bound of the
+    pair's inverse moment that caps it, for the rolling law)."""
     fx, fy, fz = queue[Q_FX * BATCH + c], queue[Q_FY * BATCH + c], queue[Q_FZ * BATCH + c]
     if with_tangential:
         history[0] = queue[Q_HX * BATCH + c]
@@ -118,5 +119,6 @@ def queued_result(queue, c, history, omega_x, omega_y, omega_z, with_tangential,
         queue[Q_RIX * BATCH + c], queue[Q_RIY * BATCH + c], queue[Q_RIZ * BATCH + c],
         queue[Q_RJX * BATCH + c], queue[Q_RJY * BATCH + c], queue[Q_RJZ * BATCH + c],
         fx, fy, fz, omega_x, omega_y, omega_z, queue[Q_MU_R * BATCH + c],
-        queue[Q_R_STAR * BATCH + c], queue[Q_FN * BATCH + c], with_rolling)
+        queue[Q_R_STAR * BATCH + c], queue[Q_FN * BATCH + c], inv_moment_sum, dt,
+        with_rolling)
     return fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz

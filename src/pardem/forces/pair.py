@@ -41,6 +41,10 @@ from pardem.forces.tangential import (advanced_history, max_tangential_displacem
 EFF_E_STAR, EFF_R_STAR, EFF_M_STAR = 0, 1, 2
 INT_C_N, INT_C_T, INT_MU_S, INT_MU_R, INT_SLIP_RATIO = 0, 1, 2, 3, 4
 
+# The single-contact kernels know no body inertia, so their rolling torque is Eq. 18
+# uncapped (rolling.rolling_torque); the sweeps cap it with the bodies' moments.
+NO_ROLLING_CAP = 0.0
+
 
 def effective_parameters(e_i, nu_i, r_i, m_i, e_j, nu_j, r_j, m_j):
     """[E*, R*, m*] of a pair; a rigid wall j has e_j = r_j = m_j = inf."""
@@ -94,10 +98,11 @@ def contact_law(delta, nx, ny, nz, vx, vy, vz, h_x, h_y, h_z, e_star, r_star, m_
 
 @kernel(inline="always")
 def contact_torques(rix, riy, riz, rjx, rjy, rjz, fx, fy, fz, omega_x, omega_y, omega_z,
-                    mu_r, r_star, f_n, with_rolling):
+                    mu_r, r_star, f_n, inv_moment_sum, dt, with_rolling):
     """Torques about the centres of mass from the force F on j (F_i = -F), plus the
-    rolling resistance (Eq. 18) when with_rolling; omega: w_j - w_i. Returns (T_i, T_j)
-    as six scalars."""
+    rolling resistance (Eq. 18) when with_rolling; omega: w_j - w_i; inv_moment_sum
+    caps the rolling torque at what stops omega within dt (rolling.rolling_torque; 0: no
+    cap). Returns (T_i, T_j) as six scalars."""
     tix = -(riy * fz - riz * fy)
     tiy = -(riz * fx - rix * fz)
     tiz = -(rix * fy - riy * fx)
@@ -105,7 +110,8 @@ def contact_torques(rix, riy, riz, rjx, rjy, rjz, fx, fy, fz, omega_x, omega_y, 
     tjy = rjz * fx - rjx * fz
     tjz = rjx * fy - rjy * fx
     if with_rolling:
-        mx, my, mz = rolling_torque(omega_x, omega_y, omega_z, mu_r, r_star, abs(f_n))
+        mx, my, mz = rolling_torque(omega_x, omega_y, omega_z, mu_r, r_star, abs(f_n),
+                                    inv_moment_sum, dt)
         tjx += mx
         tjy += my
         tjz += mz
@@ -135,7 +141,7 @@ def _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
      torque_j[2]) = contact_torques(rix, riy, riz, rjx, rjy, rjz, fx, fy, fz,
                                     w_j[0] - w_i[0], w_j[1] - w_i[1], w_j[2] - w_i[2],
                                     interaction[INT_MU_R], effective[EFF_R_STAR], f_n,
-                                    with_rolling)
+                                    NO_ROLLING_CAP, dt, with_rolling)
     return f_n, f_n_elastic
 
 

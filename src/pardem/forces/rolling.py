@@ -5,13 +5,26 @@ from pardem.jit import kernel
 
 
 @kernel(inline="always")
-def rolling_torque(wx, wy, wz, mu_r, radius, normal_force_abs):
+def rolling_torque(wx, wy, wz, mu_r, radius, normal_force_abs, inv_moment_sum, dt):
     """M_r = -mu_r R |F_n| omega_rel / |omega_rel| on the body whose rotation relative to
     the other is omega_rel = (wx, wy, wz) (seed Eq. 18, with the sign that opposes it);
     zero when omega_rel = 0. The whole relative rotation is resisted, twisting included,
-    as in the seed. Returns (Mx, My, Mz)."""
+    as in the seed. Returns (Mx, My, Mz).
+
+    Eq. 18 is a Coulomb-type torque: it stops a relative rotation and then holds it at
+    zero. Applied for a whole step of dt it would instead reverse any rotation slower
+    than mu_r R |F_n| k dt, k the pair's inverse moment about omega_rel, and the pair
+    would spin back and forth at that rate for good (a limit cycle of the discrete
+    model, not of Eq. 18). So the magnitude is at most |omega_rel| / (k dt), the torque
+    that brings omega_rel to zero within the step: inv_moment_sum is an upper bound of
+    k (forces.sweep: the sum of the two bodies' largest inverse principal moments, a
+    frozen body or a wall adding 0), so the cap never overshoots. inv_moment_sum = 0:
+    no cap (the single-contact kernels, which know no inertia)."""
     w = np.sqrt(wx * wx + wy * wy + wz * wz)
     if w == 0.0:
         return 0.0, 0.0, 0.0
-    scale = -mu_r * radius * normal_force_abs / w
+    magnitude = mu_r * radius * normal_force_abs
+    if inv_moment_sum > 0.0:
+        magnitude = min(magnitude, w / (inv_moment_sum * dt))
+    scale = -magnitude / w
     return scale * wx, scale * wy, scale * wz

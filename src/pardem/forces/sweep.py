@@ -187,8 +187,19 @@ def _queue_pair(queue, queued, n, k, bi, ei, bj, ej, overlap, normal, point, pos
                   pair_interaction[body_material[bi], body_material[bj]], history_floats[k])
 
 
+@kernel(inline="always")
+def _rolling_inv_moment(inv_mass, inv_inertia, b, with_rolling):
+    """Body b's largest inverse principal moment, an upper bound of its inverse moment
+    about any axis, for the cap of the rolling torque (forces.rolling.rolling_torque);
+    0 for a frozen body (inv_mass = 0: it does not turn) and without the rolling law."""
+    if not with_rolling or inv_mass[b] == 0.0:
+        return 0.0
+    return max(inv_inertia[b, 0], max(inv_inertia[b, 1], inv_inertia[b, 2]))
+
+
 @kernel
-def _flush_pairs(queue, queued, n, pairs, angular_velocity, elem_equal_radius,
+def _flush_pairs(queue, queued, n, pairs, angular_velocity, inv_mass, inv_inertia,
+                 elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, n_owned,
                  with_tangential, with_rolling):
     """The laws of the n queued element pairs (forces.batch.evaluate_queue), then their
@@ -203,8 +214,10 @@ def _flush_pairs(queue, queued, n, pairs, angular_velocity, elem_equal_radius,
         fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz = queued_result(
             queue, c, history_floats[k], angular_velocity[bj, 0] - angular_velocity[bi, 0],
             angular_velocity[bj, 1] - angular_velocity[bi, 1],
-            angular_velocity[bj, 2] - angular_velocity[bi, 2], with_tangential,
-            with_rolling)
+            angular_velocity[bj, 2] - angular_velocity[bi, 2],
+            _rolling_inv_moment(inv_mass, inv_inertia, bi, with_rolling)
+            + _rolling_inv_moment(inv_mass, inv_inertia, bj, with_rolling), dt,
+            with_tangential, with_rolling)
         force[bi, 0] += -fx
         force[bi, 1] += -fy
         force[bi, 2] += -fz
@@ -244,14 +257,16 @@ def _centred_spheres_apart(position, elem_params, history_floats, history_ints, 
 
 
 @kernel(inline="always")
-def _one_more_queued(queue, queued, n_queued, pairs, angular_velocity, elem_equal_radius,
+def _one_more_queued(queue, queued, n_queued, pairs, angular_velocity, inv_mass, inv_inertia,
+                     elem_equal_radius,
                      history_floats, dt, clip_attraction, force, torque, stats, n_owned,
                      with_tangential, with_rolling):
     """The queue's count after one more pair was queued: a full queue is flushed
     (_flush_pairs) and starts again at 0."""
     if n_queued + 1 < BATCH:
         return n_queued + 1
-    _flush_pairs(queue, queued, n_queued + 1, pairs, angular_velocity, elem_equal_radius,
+    _flush_pairs(queue, queued, n_queued + 1, pairs, angular_velocity, inv_mass, inv_inertia,
+                 elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, n_owned,
                  with_tangential, with_rolling)
     return 0
@@ -292,7 +307,8 @@ def _take_solve(row, bi, ei, bj, ej, once, overlap, status, iterations, lam, war
 
 @kernel
 def _finish_warm_batch(warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
-                       angular_velocity, body_mass, body_material, elem_params, elem_offset,
+                       angular_velocity, inv_mass, inv_inertia, body_mass, body_material,
+                       elem_params, elem_offset,
                        elem_rot, elem_equal_radius, solver_paths, pair_e_star,
                        pair_interaction, history_floats, history_ints, tolerance,
                        max_iterations, morph_steps, distance_min_blockiness, dt,
@@ -353,7 +369,8 @@ def _finish_warm_batch(warm_batch, warm_queued, n_warm, pairs, position, body_ro
         _queue_pair(queue, queued, n_queued, k, bi, ei, bj, ej, overlap, normal, point,
                     position, velocity, angular_velocity, body_mass, body_material,
                     elem_equal_radius, pair_e_star, pair_interaction, history_floats)
-        n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity,
+        n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity, inv_mass,
+                                    inv_inertia,
                                     elem_equal_radius, history_floats, dt, clip_attraction,
                                     force, torque, stats, n_owned, with_tangential,
                                     with_rolling)
@@ -364,7 +381,8 @@ PAIR_SCRATCH_ROWS = 13
 
 
 @kernel
-def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
+def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, inv_mass, inv_inertia,
+                body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                 elem_reach, elem_centred_sphere, solver_paths, use_gap, pair_e_star,
                 pair_interaction, history_floats, history_ints, extrapolate, batch_warm,
@@ -374,7 +392,8 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
                 warm_queued):
     """Every candidate element pair of a step (OBB test, midway-point solve, contact laws),
     accumulated into force and torque; with_tangential / with_rolling switch Eqs. 16-17 and
-    18 (a scene without a term never evaluates it). Rows below n_owned are this rank's
+    18 (a scene without a term never evaluates it); inv_mass, inv_inertia (every row)
+    bound the rolling torque's cap (_rolling_inv_moment). Rows below n_owned are this rank's
     bodies: a pair is counted in the stats only where its first (lower-id) body is owned,
     so a pair across a slab boundary, evaluated on both ranks, is counted once.
     extrapolate: warm starts moved on by their last step's change (_warm_start).
@@ -419,7 +438,8 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
             # queue on its own (and needs the scratch rows the batch's re-solves use)
             n_queued = _finish_warm_batch(
                 warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
-                angular_velocity, body_mass, body_material, elem_params, elem_offset,
+                angular_velocity, inv_mass, inv_inertia, body_mass, body_material, elem_params,
+                elem_offset,
                 elem_rot, elem_equal_radius, solver_paths, pair_e_star, pair_interaction,
                 history_floats, history_ints, tolerance, max_iterations, morph_steps,
                 distance_min_blockiness, dt, clip_attraction, force, torque, stats,
@@ -490,19 +510,22 @@ def _pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass
         _queue_pair(queue, queued, n_queued, k, bi, ei, bj, ej, overlap, normal, point,
                     position, velocity, angular_velocity, body_mass, body_material,
                     elem_equal_radius, pair_e_star, pair_interaction, history_floats)
-        n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity,
+        n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity, inv_mass,
+                                    inv_inertia,
                                     elem_equal_radius, history_floats, dt, clip_attraction,
                                     force, torque, stats, n_owned, with_tangential,
                                     with_rolling)
     if n_warm > 0:
         n_queued = _finish_warm_batch(
             warm_batch, warm_queued, n_warm, pairs, position, body_rot, velocity,
-            angular_velocity, body_mass, body_material, elem_params, elem_offset, elem_rot,
+            angular_velocity, inv_mass, inv_inertia, body_mass, body_material, elem_params,
+            elem_offset, elem_rot,
             elem_equal_radius, solver_paths, pair_e_star, pair_interaction, history_floats,
             history_ints, tolerance, max_iterations, morph_steps, distance_min_blockiness,
             dt, clip_attraction, force, torque, stats, n_owned, with_tangential,
             with_rolling, work, system, morph, scratch, queue, queued, n_queued)
-    _flush_pairs(queue, queued, n_queued, pairs, angular_velocity, elem_equal_radius,
+    _flush_pairs(queue, queued, n_queued, pairs, angular_velocity, inv_mass, inv_inertia,
+                 elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, n_owned,
                  with_tangential, with_rolling)
 
@@ -511,7 +534,8 @@ SPHERE_SCRATCH_ROWS = 7
 
 
 @kernel
-def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, body_mass,
+def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, inv_mass,
+                       inv_inertia, body_mass,
                        body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                        elem_reach, elem_centred_sphere, use_gap, pair_e_star,
                        pair_interaction, history_floats, history_ints, dt, clip_attraction,
@@ -558,11 +582,13 @@ def _sphere_pair_sweep(pairs, position, body_rot, velocity, angular_velocity, bo
         _queue_pair(queue, queued, n_queued, k, bi, ei, bj, ej, overlap, normal, point,
                     position, velocity, angular_velocity, body_mass, body_material,
                     elem_equal_radius, pair_e_star, pair_interaction, history_floats)
-        n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity,
+        n_queued = _one_more_queued(queue, queued, n_queued, pairs, angular_velocity, inv_mass,
+                                    inv_inertia,
                                     elem_equal_radius, history_floats, dt, clip_attraction,
                                     force, torque, stats, n_owned, with_tangential,
                                     with_rolling)
-    _flush_pairs(queue, queued, n_queued, pairs, angular_velocity, elem_equal_radius,
+    _flush_pairs(queue, queued, n_queued, pairs, angular_velocity, inv_mass, inv_inertia,
+                 elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, n_owned,
                  with_tangential, with_rolling)
 
@@ -571,7 +597,8 @@ WALL_SCRATCH_ROWS = 8
 
 
 @kernel
-def _flush_walls(queue, queued, n, candidates, angular_velocity, elem_equal_radius,
+def _flush_walls(queue, queued, n, candidates, angular_velocity, inv_mass, inv_inertia,
+                 elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, with_tangential,
                  with_rolling):
     """_flush_pairs for n queued element-wall contacts (candidate rows): the body takes
@@ -583,8 +610,9 @@ def _flush_walls(queue, queued, n, candidates, angular_velocity, elem_equal_radi
         # the wall's angular velocity is zero: omega = 0 - w_b, as _pair_force takes it
         fx, fy, fz, tix, tiy, tiz, _, _, _ = queued_result(
             queue, c, history_floats[k], 0.0 - angular_velocity[b, 0],
-            0.0 - angular_velocity[b, 1], 0.0 - angular_velocity[b, 2], with_tangential,
-            with_rolling)
+            0.0 - angular_velocity[b, 1], 0.0 - angular_velocity[b, 2],
+            _rolling_inv_moment(inv_mass, inv_inertia, b, with_rolling), dt,
+            with_tangential, with_rolling)
         force[b, 0] += -fx
         force[b, 1] += -fy
         force[b, 2] += -fz
@@ -603,7 +631,8 @@ def _flush_walls(queue, queued, n, candidates, angular_velocity, elem_equal_radi
 
 
 @kernel
-def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body_mass,
+def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, inv_mass,
+                inv_inertia, body_mass,
                 body_material, elem_params, elem_offset, elem_rot, elem_equal_radius,
                 elem_centred_sphere, wall_point, wall_normal, wall_e_star, wall_interaction,
                 history_floats, history_ints, dt, clip_attraction, force, torque, stats,
@@ -642,10 +671,12 @@ def _wall_sweep(candidates, position, body_rot, velocity, angular_velocity, body
                       wall_interaction[w, body_material[b]], history_floats[k])
         n_queued += 1
         if n_queued == BATCH:
-            _flush_walls(queue, queued, n_queued, candidates, angular_velocity,
+            _flush_walls(queue, queued, n_queued, candidates, angular_velocity, inv_mass,
+                         inv_inertia,
                          elem_equal_radius, history_floats, dt, clip_attraction, force,
                          torque, stats, with_tangential, with_rolling)
             n_queued = 0
-    _flush_walls(queue, queued, n_queued, candidates, angular_velocity, elem_equal_radius,
+    _flush_walls(queue, queued, n_queued, candidates, angular_velocity, inv_mass, inv_inertia,
+                 elem_equal_radius,
                  history_floats, dt, clip_attraction, force, torque, stats, with_tangential,
                  with_rolling)
