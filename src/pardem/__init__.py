@@ -56,6 +56,10 @@ if "numba" in sys.modules:
 
     _numba_config.reload_config()
 
+from pardem.parallel.mpi_env import set_transport_defaults  # noqa: E402
+
+set_transport_defaults()  # before any module imports mpi4py.MPI, which starts MPI
+
 from pardem.shapes import Element, MultiSuperquadric, PolySuperquadric, Superquadric  # noqa: E402
 
 __version__ = "0.1.0"
