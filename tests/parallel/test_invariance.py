@@ -21,11 +21,15 @@ def _by_id(sim):
 
 
 @pytest.mark.mpi(min_size=2)
-def test_two_ranks_reproduce_one_rank_bit_for_bit():
+@pytest.mark.parametrize("rolling_friction", [0.0, 0.05])
+def test_two_ranks_reproduce_one_rank_bit_for_bit(rolling_friction):
+    """With rolling friction too: its cap (forces.rolling) reads the ghosts' moments."""
     from mpi4py import MPI
 
     world = MPI.COMM_WORLD
-    scene = parse_scene(MIXED_BED)
+    scene = parse_scene(MIXED_BED if rolling_friction == 0.0 else
+                        mixed_bed(14, (0.03, 0.015, 0.06), 0.05,
+                                  rolling_friction=rolling_friction))
     reference = Simulation(scene, comm=MPI.COMM_SELF)
     decomposed = Simulation(scene, comm=world)
     assert decomposed.domain.parallel
