@@ -44,19 +44,21 @@ def test_flat_drop_comes_to_rest(semi_axes, blockiness, rolling_friction=0.0):
     assert r["sim"].stats.total_solver_failures == 0
 
 
-@pytest.mark.parametrize("tilt_deg", [1e-12, 1e-11, 1e-10])
+@pytest.mark.parametrize("tilt_deg", [1e-12, 1e-11, 1e-10, 1e-9])
 def test_flat_n6_drop_comes_to_rest_with_rolling_resistance(tilt_deg):
     """The n = 6 box of the xfail above with the seed's rolling resistance (Eq. 18) at
     mu_r = 0.05, the packing beds' value: the resisting torque on the rocking and on the
-    spin takes out the landing chatter (drift 2.5e-6, 5.2e-5, 2.0e-5 c for the three
-    seeds, K/(m g c) ~ 1e-27). Eq. 18 uncapped left the 1e-11 and 1e-10 degree boxes
-    spinning at +-1.3e-3 rad/s for good (K/(m g c) = 1.0e-10): a torque of constant
-    magnitude reverses any spin below mu_r R |F_n| dt / I within one step; the cap at the
-    torque that stops the spin within the step (forces.rolling) ends that limit cycle.
-    Not for every seed and face: at 1e-9 degrees this box drifts 1.3e-4 c while it lands
-    (more than the 1e-4 c asked above), and an n = 10 box dropped with a 1e-12 degree
-    tilt ends spinning at 5.2e-3 rad/s (K/(m g c) = 1.9e-9; at rest for 1e-11 - 1e-5
-    degrees, drift up to 5.0e-3 c)."""
+    spin takes out the landing chatter (drift 4.9e-6 - 7.3e-6 c for these seeds,
+    1.3e-5 c at 1e-5 degrees; K/(m g c) ~ 1e-27). Eq. 18 uncapped left the 1e-11 and
+    1e-10 degree boxes spinning at +-1.3e-3 rad/s for good (K/(m g c) = 1.0e-10), since a
+    torque of constant magnitude reverses any spin below mu_r R |F_n| dt / I within one
+    step, and the 1e-9 degree one drifted 2.0e-4 c. The cap at half the torque that
+    stops the spin within the step (forces.rolling) ends that limit cycle.
+    Not for every face: an n = 10 box (the blockiest the scene allows) dropped with a
+    1e-10, 1e-9 or 1e-7 degree tilt ends rocking on its single support point at
+    5.2e-3 rad/s (K/(m g c) = 1.9e-9, the same for the three: the flat-face chatter of the
+    xfail above); the uncapped torque, reversing every step, had damped that rocking
+    for all six seeds tried."""
     r = drop((2.5e-3, 2e-3, 1.5e-3), (6.0, 6.0), drop_gap=3e-4, tilt_deg=tilt_deg,
              t_end=0.06, rolling_friction=0.05)
     assert r["kinetic_ratio"] < 1e-12

@@ -98,11 +98,10 @@ def test_spinning_sphere_stops_at_the_predicted_time_and_stays_stopped():
 def test_rolling_sphere_comes_to_rest():
     """The rolling sphere of test_rolling_sphere_decelerates, slow enough to stop within
     the run (at v0 / (mu_r g / 1.4) = 29 ms), where it stays, after rolling
-    v0^2 / (2 mu_r g / 1.4). It keeps a creep of 2.0e-5 v0 (measured): the rolling
-    torque, the tangential spring and the end-of-step velocity prediction
-    (integrator.predict_velocities, which extrapolates with the last torque) settle into
-    a period-2 cycle with the predicted spin just above the cap's threshold. Eq. 18
-    uncapped crept at 3.8e-4 v0 (7.6e-6 m/s)."""
+    v0^2 / (2 mu_r g / 1.4). Eq. 18 uncapped crept on at 3.8e-4 v0 (7.6e-6 m/s); capped at
+    the whole stopping torque it crept at 2.0e-5 v0 (a period-2 cycle of the torque,
+    the tangential spring and the end-of-step velocity prediction); at half of it
+    (forces.rolling) speed and spin decay to 1e-80 of their start by 90 ms."""
     mu_r, v0, dt = 0.1, 0.02, 5e-6
     lever = RADIUS
     sim = _sphere_on_floor(mu_r, dt, velocity=(v0, 0.0, 0.0),
@@ -110,8 +109,8 @@ def test_rolling_sphere_comes_to_rest():
     sim.step(int(round(0.06 / dt)))
     b = sim.bodies
     b.refresh_angular_velocity()
-    assert np.linalg.norm(b.velocity[0]) < 1e-4 * v0
-    assert np.linalg.norm(b.angular_velocity[0]) < 1e-4 * v0 / lever
+    assert np.linalg.norm(b.velocity[0]) < 1e-12 * v0
+    assert np.linalg.norm(b.angular_velocity[0]) < 1e-12 * v0 / lever
     stopped_at = b.position[0, 0]
     expected = v0 * v0 / (2.0 * mu_r * G / 1.4)  # distance rolled at constant deceleration
     assert abs(stopped_at / expected - 1) < 0.01, (stopped_at, expected)
