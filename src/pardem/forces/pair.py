@@ -101,8 +101,8 @@ def contact_torques(rix, riy, riz, rjx, rjy, rjz, fx, fy, fz, omega_x, omega_y, 
                     mu_r, r_star, f_n, inv_moment_sum, dt, with_rolling):
     """Torques about the centres of mass from the force F on j (F_i = -F), plus the
     rolling resistance (Eq. 18) when with_rolling; omega: w_j - w_i; inv_moment_sum
-    caps the rolling torque at what stops omega within dt (rolling.rolling_torque; 0: no
-    cap). Returns (T_i, T_j) as six scalars."""
+    caps the rolling torque at half of what stops omega within dt
+    (rolling.rolling_torque; 0: no cap). Returns (T_i, T_j) as six scalars."""
     tix = -(riy * fz - riz * fy)
     tiy = -(riz * fx - rix * fz)
     tiz = -(rix * fy - riy * fx)
