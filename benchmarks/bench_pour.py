@@ -49,8 +49,7 @@ def main() -> None:
     sim.native_exchange = not args.python_exchange
     setup = time.perf_counter() - started
     steps = args.steps or scene.simulation.steps
-    balance_every = (int(round(scene.simulation.balance_every / sim.dt))
-                     if scene.simulation.balance_every > 0 and comm.size > 1 else 0)
+    balance_every = sim.balance_every_steps
     n = int(sim.domain.sum(np.array([float(sim.bodies.n_owned)]))[0])
     exchange = " (Python exchange)" if args.python_exchange and comm.size > 1 else ""
     say(f"{args.kind}: {n} bodies on {comm.size} rank(s){exchange}, dt {sim.dt:g} s, "

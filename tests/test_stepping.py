@@ -78,7 +78,8 @@ def test_fused_steps_on_ranks_follow_the_per_phase_steps_bit_for_bit(blockiness,
     phases = Simulation(scene, comm=world)
     phases.phase_timings = True
     assert fused.domain.parallel
-    assert (fused.domain.kernel_args[10][0] != 0) is True  # Debian's Open MPI allows it
+    assert fused.domain.native is not None  # Debian's Open MPI allows it
+    assert (fused.domain.kernel_args[10][0] != 0) is native  # and the kernels get it
     ghosts = []
     for count in (1, 7, 250, 1000, 742):
         fused.step(count)

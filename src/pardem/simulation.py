@@ -41,7 +41,6 @@ from pardem.forces.sweep import (STAT_BATCHED, STAT_CONTACTS, STAT_ELASTIC_ENERG
                                  new_stats)
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain, domain_extent
-from pardem.parallel.native import NO_NATIVE
 from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix
@@ -325,9 +324,6 @@ class Simulation:
         # run the common warm solves several pairs per SIMD instruction
         # (contact.warm_batch): the scalar solve's results bit for bit, only faster
         self.batch_warm_solves = True
-        # K ranks: the step kernels make the ghost refresh's Alltoallv themselves
-        # (parallel.native, where the MPI allows): no return to Python a step
-        self.native_exchange = True
         self.pair_history = ContactHistory.empty()
         self.wall_history = ContactHistory.empty()
         self._pair_stats = new_stats()
@@ -561,6 +557,28 @@ class Simulation:
 
     # ------------------------------------------------------------------ forces
 
+    @property
+    def native_exchange(self) -> bool:
+        """K ranks: the step kernels make the ghost refresh's Alltoallv themselves
+        (parallel.native, where the MPI allows): no return to Python a step. On by
+        default; off runs one kernel call and one mpi4py Alltoallv a step."""
+        return self.domain.use_native
+
+    @native_exchange.setter
+    def native_exchange(self, on: bool) -> None:
+        self.domain.use_native = bool(on)
+        if self.domain.parallel:
+            self.domain.bind_ghosts(self.bodies.arrays())  # the kernels' ghosts tuple
+
+    @property
+    def balance_every_steps(self) -> int:
+        """Steps between two load-balancing steps (the scene's balance_every), 0 on one
+        rank or when the scene turns it off."""
+        every = self.scene.simulation.balance_every
+        if every <= 0 or not self.domain.parallel:
+            return 0
+        return int(round(every / self.dt))
+
     def _kernel_args(self) -> tuple[tuple, ...]:
         """The step kernels' argument tuples after `max_steps` and `start` (bodies,
         elements, pair_list, walls, settings, scratch, ghosts: stepping.advance_spheres):
@@ -588,8 +606,6 @@ class Simulation:
                     CLIP_NORMAL_FORCE, self.gravity, self.dt, 0.5 * self.skin,
                     MAX_OVERLAP_FRACTION, self._rotors)
         ghosts = self.domain.kernel_args if self.domain.parallel else serial_ghosts(bodies)
-        if self.domain.parallel and not self.native_exchange:
-            ghosts = ghosts[:10] + (tuple(NO_NATIVE),) + ghosts[11:]
         return bodies, elements, pair_list, walls, settings, self._scratch, ghosts
 
     def _run_kernel(self, max_steps: int, start: int) -> tuple[int, bool, tuple | None]:
@@ -674,7 +690,7 @@ class Simulation:
         """K ranks: one Alltoallv a step, made by the step kernel itself where the MPI
         allows (parallel.native: the one-rank loop), else by one kernel call and one
         Alltoallv a step."""
-        if self.domain.native is not None and self.native_exchange:
+        if self.domain.native_in_use:
             self._step_stretches(count)
         else:
             self._step_ranks_python(count)
@@ -922,8 +938,7 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
             f"no output written")
         return sim
     output_every = max(1, int(round(scene.simulation.output_every / sim.dt)))
-    balance_every = (int(round(scene.simulation.balance_every / sim.dt))
-                     if scene.simulation.balance_every > 0 and comm.size > 1 else 0)
+    balance_every = sim.balance_every_steps
     checkpoint_every = (max(1, int(round(scene.simulation.checkpoint_every / sim.dt)))
                         if scene.simulation.checkpoint_every > 0 else 0)
     checkpoint_path = checkpoint_path_for(out)

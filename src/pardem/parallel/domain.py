@@ -49,8 +49,15 @@ class Domain:
         self.kernel_args: tuple = ()  # the step kernels' `ghosts` (bind_ghosts)
         self.bytes_exchanged = 0
         # the step kernels make the refresh's Alltoallv themselves (parallel.native)
+        # where this MPI allows it and use_native is on (Simulation.native_exchange)
         self.native = native_exchange(self.comm) if self.comm is not None else None
+        self.use_native = True
         self.exchange_counters = np.zeros(2)  # that Alltoallv's seconds and count
+
+    @property
+    def native_in_use(self) -> bool:
+        """The step kernels make the ghost refresh's Alltoallv themselves."""
+        return self.native is not None and self.use_native
 
     @property
     def parallel(self) -> bool:
@@ -137,7 +144,7 @@ class Domain:
         self.kernel_args = (True, refresh_views(plan, arrays), plan.send_rows,
                             plan.send_row_start, plan.send_at, plan.recv_row_start,
                             plan.recv_at, self.rank, plan.send_buffer, plan.recv_buffer,
-                            tuple(self.native or NO_NATIVE),
+                            tuple(self.native if self.native_in_use else NO_NATIVE),
                             plan.refresh_layout, self.exchange_counters)
 
     def refresh_ghosts(self, rebuild: bool = False, overlap: float = 0.0) -> tuple[bool, float]:

@@ -270,10 +270,11 @@ class GhostPlan:
     recv_at: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     send_buffer: np.ndarray = field(default_factory=lambda: np.empty(0))
     recv_buffer: np.ndarray = field(default_factory=lambda: np.empty(0))
-    refresh_messages: tuple = ()  # the Alltoallv's buffer specs
-    # the same as int32 (send counts, send displacements, receive counts, receive
-    # displacements), for a kernel that makes the Alltoallv itself (parallel.native)
+    # the message's int32 (send counts, send displacements, receive counts, receive
+    # displacements), for a kernel that makes the Alltoallv itself (parallel.native),
+    # and the same as mpi4py's buffer specs (refresh_ghosts, the Python exchange)
     refresh_layout: tuple = ()
+    refresh_messages: tuple = ()
     header_at: tuple[int, ...] = ()  # where the other ranks' headers are in recv_buffer
 
     @property
@@ -364,11 +365,11 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
     plan.header_at = tuple(int(at) for at in plan.recv_at[others])
     plan.send_buffer = np.zeros(int(send_length.sum()))
     plan.recv_buffer = np.zeros(int(recv_length.sum()))
-    plan.refresh_messages = (
-        [plan.send_buffer, (send_length.tolist(), plan.send_at.tolist()), MPI.DOUBLE],
-        [plan.recv_buffer, (recv_length.tolist(), plan.recv_at.tolist()), MPI.DOUBLE])
     plan.refresh_layout = tuple(np.ascontiguousarray(a, dtype=np.int32) for a in
                                 (send_length, plan.send_at, recv_length, plan.recv_at))
+    send_counts, send_displs, recv_counts, recv_displs = plan.refresh_layout
+    plan.refresh_messages = ([plan.send_buffer, (send_counts, send_displs), MPI.DOUBLE],
+                             [plan.recv_buffer, (recv_counts, recv_displs), MPI.DOUBLE])
     plan.full_row_bytes = row_bytes
     return with_ghosts
 
