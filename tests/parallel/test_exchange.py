@@ -318,3 +318,36 @@ def test_ghost_destinations_cover_every_slab_within_halo_plus_radius():
     np.testing.assert_array_equal(dest, [1, 1, 1, 2, 2, 2, 3])
     rows, dest = ghost_destinations(slabs, 0, np.empty(0), np.empty(0), 0.3)
     assert rows.size == dest.size == 0
+
+
+def test_ghost_destinations_match_the_rule_body_by_body():
+    """Random slabs, reaches and owned bodies (some on a bound, some beyond the domain in
+    an end slab) against the rule written out for each (body, other slab): grouped by
+    destination, rows ascending."""
+    from pardem.parallel.exchange import ghost_destinations
+    from pardem.parallel.slabs import SlabDecomposition
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        bounds = np.unique(rng.uniform(0.0, 1.0, int(rng.integers(2, 8))))
+        if bounds.size < 2:
+            continue
+        slabs = SlabDecomposition(0, bounds)
+        rank = int(rng.integers(0, slabs.ranks))
+        low = bounds[rank] - (0.2 if rank == 0 else 0.0)
+        high = bounds[rank + 1] + (0.2 if rank == slabs.ranks - 1 else 0.0)
+        x = rng.uniform(low, high, int(rng.integers(0, 30)))
+        x[:x.size // 3] = bounds[rank]
+        assert np.all(slabs.slab_index(x) == rank)
+        radius = rng.uniform(0.0, 0.2, x.size)
+        reach = float(rng.uniform(0.0, 0.1))
+        expected_rows, expected_dest = [], []
+        for slab in range(slabs.ranks):
+            for row in range(x.size):
+                extent = reach + radius[row]
+                if slab != rank and bounds[slab] - extent <= x[row] <= bounds[slab + 1] + extent:
+                    expected_rows.append(row)
+                    expected_dest.append(slab)
+        rows, dest = ghost_destinations(slabs, rank, x, radius, reach)
+        np.testing.assert_array_equal(rows, expected_rows)
+        np.testing.assert_array_equal(dest, expected_dest)

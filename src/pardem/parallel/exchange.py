@@ -11,7 +11,9 @@ agreed on before anyone raises, so all ranks raise together.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from itertools import accumulate
 
 import numpy as np
 from mpi4py import MPI
@@ -43,7 +45,8 @@ def _row_layout(arrays: dict[str, np.ndarray]) -> tuple[list[_Field], int]:
     offset = 0
     for name in sorted(arrays):
         array = arrays[name]
-        width = int(np.prod(array.shape[1:], dtype=np.int64)) * array.dtype.itemsize
+        # math.prod: np.prod of a shape tuple costs 3 us, a fifth of a rebuild's layout
+        width = math.prod(array.shape[1:]) * array.dtype.itemsize
         fields.append(_Field(name, array.dtype, tuple(array.shape[1:]), offset, width))
         offset += width
     return fields, offset
@@ -306,22 +309,28 @@ def ghost_destinations(decomposition: SlabDecomposition, rank: int, coordinate: 
                        bound_radius: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """(rows, destination rank) of every body of `rank` whose bounding sphere comes
     within `reach` of another slab: bounds[s] - reach - r <= x <= bounds[s+1] + reach + r.
-    The slabs that qualify are contiguous, so each body has a range [first, last]."""
+    The slabs that qualify are contiguous, so each body has a range [first, last].
+    Grouped by destination, rows ascending within each."""
     bounds = decomposition.bounds
     extent = reach + np.asarray(bound_radius, dtype=np.float64)
     x = np.asarray(coordinate, dtype=np.float64)
-    first = np.searchsorted(bounds[1:], x - extent, side="left").astype(np.int64)
-    last = np.searchsorted(bounds[:-1], x + extent, side="right").astype(np.int64) - 1
-    first = np.minimum(first, decomposition.ranks - 1)
-    counts = np.maximum(last - first + 1, 0)
-    rows = np.repeat(np.arange(x.size, dtype=np.int64), counts)
-    starts = np.cumsum(counts) - counts
-    dest = np.repeat(first, counts) + (np.arange(rows.size, dtype=np.int64)
-                                       - np.repeat(starts, counts))
-    other = dest != rank
-    rows, dest = rows[other], dest[other]
-    order = np.argsort(dest, kind="stable")
-    return rows[order], dest[order]
+    first = np.minimum(np.searchsorted(bounds[1:], x - extent, side="left"),
+                       decomposition.ranks - 1)
+    last = np.searchsorted(bounds[:-1], x + extent, side="right") - 1
+    if x.size == 0:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    # One mask per slab that some body reaches (the neighbours: a slab is at least a
+    # halo wide), not a sort of all (row, slab) pairs: a rebuild makes this every time.
+    rows, dests = [], []
+    for slab in range(int(first.min()), int(last.max()) + 1):
+        if slab == rank:
+            continue
+        reaching = np.flatnonzero((first <= slab) & (last >= slab))
+        rows.append(reaching)
+        dests.append(np.full(reaching.size, slab, dtype=np.int64))
+    if not rows:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    return np.concatenate(rows).astype(np.int64), np.concatenate(dests)
 
 
 def ghost_plan(comm: MPI.Comm, decomposition: SlabDecomposition, position: np.ndarray,
@@ -352,24 +361,33 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
     for name in refresh_names:
         if with_ghosts[name].dtype != np.float64:
             raise ValueError(f"refreshed array {name!r} must be float64")
-        widths.append(int(np.prod(with_ghosts[name].shape[1:], dtype=np.int64)))
+        widths.append(math.prod(with_ghosts[name].shape[1:]))
     plan.refresh_names = tuple(refresh_names)
     plan.refresh_widths = tuple(widths)
-    others = np.arange(plan.comm.size) != plan.comm.rank
-    send_length = np.where(others, REFRESH_HEADER + plan.send_counts * sum(widths), 0)
-    recv_length = np.where(others, REFRESH_HEADER + plan.recv_counts * sum(widths), 0)
-    plan.send_row_start = np.concatenate([[0], np.cumsum(plan.send_counts)]).astype(np.int64)
-    plan.recv_row_start = np.concatenate([[0], np.cumsum(plan.recv_counts)]).astype(np.int64)
-    plan.send_at = _displacements(send_length)
-    plan.recv_at = _displacements(recv_length)
-    plan.header_at = tuple(int(at) for at in plan.recv_at[others])
-    plan.send_buffer = np.zeros(int(send_length.sum()))
-    plan.recv_buffer = np.zeros(int(recv_length.sum()))
-    plan.refresh_layout = tuple(np.ascontiguousarray(a, dtype=np.int32) for a in
-                                (send_length, plan.send_at, recv_length, plan.recv_at))
-    send_counts, send_displs, recv_counts, recv_displs = plan.refresh_layout
-    plan.refresh_messages = ([plan.send_buffer, (send_counts, send_displs), MPI.DOUBLE],
-                             [plan.recv_buffer, (recv_counts, recv_displs), MPI.DOUBLE])
+    # The layout in Python ints: K values each, where NumPy's calls cost more than the
+    # arithmetic (a quarter of a rebuild's ghost exchange).
+    rank, row_width = plan.comm.rank, sum(widths)
+    send_counts, recv_counts = plan.send_counts.tolist(), plan.recv_counts.tolist()
+    send_length = [0 if d == rank else REFRESH_HEADER + n * row_width
+                   for d, n in enumerate(send_counts)]
+    recv_length = [0 if s == rank else REFRESH_HEADER + n * row_width
+                   for s, n in enumerate(recv_counts)]
+    send_at = list(accumulate(send_length, initial=0))
+    recv_at = list(accumulate(recv_length, initial=0))
+    plan.send_row_start = np.array(list(accumulate(send_counts, initial=0)), dtype=np.int64)
+    plan.recv_row_start = np.array(list(accumulate(recv_counts, initial=0)), dtype=np.int64)
+    plan.send_at = np.array(send_at[:-1], dtype=np.int64)
+    plan.recv_at = np.array(recv_at[:-1], dtype=np.int64)
+    plan.header_at = tuple(at for s, at in enumerate(recv_at[:-1]) if s != rank)
+    plan.send_buffer = np.zeros(send_at[-1])
+    plan.recv_buffer = np.zeros(recv_at[-1])
+    # int32, as MPI counts them (NumPy raises OverflowError beyond 2**31 - 1 doubles)
+    plan.refresh_layout = tuple(np.array(values, dtype=np.int32) for values in
+                                (send_length, send_at[:-1], recv_length, recv_at[:-1]))
+    layout_send_counts, send_displs, layout_recv_counts, recv_displs = plan.refresh_layout
+    plan.refresh_messages = (
+        [plan.send_buffer, (layout_send_counts, send_displs), MPI.DOUBLE],
+        [plan.recv_buffer, (layout_recv_counts, recv_displs), MPI.DOUBLE])
     plan.full_row_bytes = row_bytes
     return with_ghosts
 
