@@ -24,9 +24,10 @@ if (( quick )); then
     narrow=(--pairs 1000 --repeat 3 --reference 10); stress=(--pairs 20000 --hard 500 --reference 20)
     steps=(--steps 10000); beds=(--steps 20000 --window 2000); scaling=(--steps 300)
     startup=(--repeats 1); precision=(--time 0.002 --repeat 1); ligg=10000
+    rebuild=(--repeat 50)
 else
     narrow=(); stress=(); steps=(--steps 20000); beds=(); scaling=(--steps 1000)
-    startup=(); precision=(); ligg=100000
+    startup=(); precision=(); ligg=100000; rebuild=()
 fi
 failed=()
 
@@ -60,6 +61,8 @@ run scaling-2 "${mpi2[@]}" bench_scaling.py "$pour" "${scaling[@]}"
 # 2 ranks first: that call settles the 20k bed (15 min on 2 ranks; the 1-rank call reuses it)
 run scaling20k-2 "${mpi2[@]}" bench_scaling.py "$bed20k" --settle 40000 "${scaling[@]}"
 run scaling20k-1 "$py" bench_scaling.py "$bed20k" --settle 40000 "${scaling[@]}"
+run rebuild-1 "$py" bench_rebuild.py "$root/runs/bench/pour_sphere.toml" "${rebuild[@]}"
+run rebuild-2 "${mpi2[@]}" bench_rebuild.py "$root/runs/bench/pour_sphere.toml" "${rebuild[@]}"
 run balance "${mpi2[@]}" bench_balance.py "$pour" "${steps[@]}"
 run proxy "${mpi2[@]}" bench_proxy.py "$pour" "${steps[@]}"
 run output-1 "$py" bench_output.py

@@ -5,6 +5,7 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$here/../.."
 out="${1:-$(mktemp -d)}"
+mkdir -p "$out"
 steps="${2:-10000}"
 for ranks in 1 2 3; do
     "$root/scripts/mpirun" -n "$ranks" "$root/.venv/bin/python" "$here/rank_invariance.py" \
