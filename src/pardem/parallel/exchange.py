@@ -311,14 +311,15 @@ def ghost_destinations(decomposition: SlabDecomposition, rank: int, coordinate: 
     within `reach` of another slab: bounds[s] - reach - r <= x <= bounds[s+1] + reach + r.
     The slabs that qualify are contiguous, so each body has a range [first, last].
     Grouped by destination, rows ascending within each."""
+    none = np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    x = np.asarray(coordinate, dtype=np.float64)
+    if x.size == 0:
+        return none
     bounds = decomposition.bounds
     extent = reach + np.asarray(bound_radius, dtype=np.float64)
-    x = np.asarray(coordinate, dtype=np.float64)
     first = np.minimum(np.searchsorted(bounds[1:], x - extent, side="left"),
                        decomposition.ranks - 1)
     last = np.searchsorted(bounds[:-1], x + extent, side="right") - 1
-    if x.size == 0:
-        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
     # One mask per slab that some body reaches (the neighbours: a slab is at least a
     # halo wide), not a sort of all (row, slab) pairs: a rebuild makes this every time.
     rows, dests = [], []
@@ -329,8 +330,8 @@ def ghost_destinations(decomposition: SlabDecomposition, rank: int, coordinate: 
         rows.append(reaching)
         dests.append(np.full(reaching.size, slab, dtype=np.int64))
     if not rows:
-        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    return np.concatenate(rows).astype(np.int64), np.concatenate(dests)
+        return none
+    return np.concatenate(rows).astype(np.int64, copy=False), np.concatenate(dests)
 
 
 def ghost_plan(comm: MPI.Comm, decomposition: SlabDecomposition, position: np.ndarray,
