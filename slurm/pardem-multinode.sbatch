@@ -12,6 +12,9 @@
 #SBATCH --cpus-per-task=1
 #SBATCH --time=12:00:00
 #SBATCH --output=pardem-%j.log
+# two minutes before the time limit: pardem writes a checkpoint and stops (exit 138);
+# resubmit with --restart JOB_DIR/SCENE.restart.h5 --out JOB_DIR/SCENE-2.h5
+#SBATCH --signal=USR1@120
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 source "$here/pardem-env.sh"

@@ -123,7 +123,7 @@ def test_check_imports_neither_h5py_nor_mpi4py(tmp_path):
 
 def test_run_hands_the_scene_to_the_simulator(tmp_path, monkeypatch):
     calls = []
-    monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console: calls.append((scene, out, restart)))
+    monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console, stops=None: calls.append((scene, out, restart)))
     restart = _write(tmp_path, "", "bed.restart.h5")
     assert main(["run", _write(tmp_path, SPHERE), "--out", str(tmp_path / "o.h5"), "--restart", restart]) == 0
     (scene, out, given_restart), = calls
@@ -132,7 +132,7 @@ def test_run_hands_the_scene_to_the_simulator(tmp_path, monkeypatch):
 
 def test_no_arguments_runs_the_default_scene(capsys, monkeypatch):
     calls = []
-    monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console: calls.append((scene, out)))
+    monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console, stops=None: calls.append((scene, out)))
     assert main([]) == 0
     (scene, out), = calls
     assert scene.particle_count == 200 and out == "default.h5"
@@ -147,7 +147,7 @@ def test_run_rejects_missing_restart_and_output_folder(tmp_path, capsys):
 
 
 def test_run_warns_when_dt_exceeds_the_safe_step(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console: None)
+    monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console, stops=None: None)
     scene = _write(tmp_path, SPHERE.replace("t_end = 0.1", "t_end = 0.1\ndt = 1e-3"))
     assert main(["run", scene]) == 0
     assert f"{scene}: simulation.dt: warning: 0.001 s exceeds the safe step" in capsys.readouterr().err
@@ -174,7 +174,7 @@ def test_usage_error_is_one_line_exit_2(capsys):
 
 
 def test_keyboard_interrupt_exits_130(tmp_path, capsys, monkeypatch):
-    def interrupted(scene, out, restart, console):
+    def interrupted(scene, out, restart, console, stops=None):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(simulation, "run", interrupted)

@@ -1,7 +1,9 @@
-"""The two kinds of failure the command line reports, with their exit codes.
+"""What the command line reports besides success, with the exit codes.
 
 ``InputError`` is bad input (exit 2): one line naming the file, the key path and the
 problem.  ``RunError`` is a run that failed after its input was accepted (exit 1).
+``RunStopped`` is a run stopped on a signal after writing its checkpoint (exit 128 + the
+signal's number, as a shell reports a process the signal ended).
 """
 from __future__ import annotations
 
@@ -34,4 +36,14 @@ class RunError(Exception):
 
     def __init__(self, message: str) -> None:
         self.message = message
+        super().__init__(message)
+
+
+class RunStopped(Exception):
+    """A run that stopped on a signal (pardem.stop_signals) after its checkpoint; every
+    rank raises it after the same step."""
+
+    def __init__(self, message: str, signal_number: int) -> None:
+        self.message = message
+        self.exit_code = 128 + signal_number
         super().__init__(message)

@@ -32,7 +32,7 @@ from pardem.contact.warm_batch import solve_warm_batch
 from pardem.dynamics.integrator import predict_velocities, rotor_kinds
 from pardem.dynamics.rotation import quat_multiply
 from pardem.dynamics.timestep import choose_time_step
-from pardem.errors import InputError, RunError
+from pardem.errors import InputError, RunError, RunStopped
 from pardem.forces.effective import effective_modulus, slip_ratio
 from pardem.forces.normal import CLIP_NORMAL_FORCE
 from pardem.forces.sweep import (STAT_BATCHED, STAT_CONTACTS, STAT_ELASTIC_ENERGY,
@@ -47,6 +47,7 @@ from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, START_UNPACK,
                              advance_general, advance_spheres, begin_step, scratch_arrays,
                              select_advance, serial_ghosts, wall_forces)
+from pardem.stop_signals import STOP_POLL_STEPS, StopRequests, signal_name
 from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
@@ -909,11 +910,13 @@ def total_steps(scene: Scene, dt: float) -> int:
     return int(math.ceil(settings.t_end / dt - 1e-9))
 
 
-def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Simulation:
+def run(scene: Scene, out: str, restart: str | None = None, console=None,
+        stops: StopRequests | None = None) -> Simulation:
     """`pardem run`: simulate the scene to its end on every rank of COMM_WORLD, writing
     frames to `out` (collective HDF5: each rank writes its own bodies) and checkpoints
     to `<out>.restart.h5`; with `restart`, continue from that checkpoint, writing the
-    frames after its time."""
+    frames after its time. `stops` (installed by the command line): on a signal it
+    caught, write the checkpoint and raise RunStopped (pardem.stop_signals)."""
     from mpi4py import MPI
 
     from pardem.cli.progress import Progress
@@ -978,10 +981,21 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None) -> Sim
             write(writer)
         while sim.step_index < steps:
             next_stop = min(steps, (sim.step_index // output_every + 1) * output_every)
-            for every in (balance_every, checkpoint_every):
+            for every in (balance_every, checkpoint_every, STOP_POLL_STEPS if stops else 0):
                 if every:
                     next_stop = min(next_stop, (sim.step_index // every + 1) * every)
             sim.step(next_stop - sim.step_index)
+            if stops is not None and (number := stops.agreed(sim.domain)):
+                write_checkpoint(checkpoint_path, sim)
+                raise RunStopped(
+                    f"pardem: stopped by {signal_name(number)} at step {sim.step_index} "
+                    f"(t = {sim.time:.6g} s) with checkpoint {checkpoint_path}; go on with "
+                    f"--restart {checkpoint_path} --out NEW.h5 (the frames so far: "
+                    f"{writer.partial_path})", number)
+            if sim.step_index % output_every and sim.step_index < steps and not any(
+                    every and sim.step_index % every == 0
+                    for every in (balance_every, checkpoint_every)):
+                continue  # a stop only to look at the signals
             if balance_every and sim.step_index % balance_every == 0:
                 before = sim.balance()
                 say(f"pardem: step {sim.step_index}: balanced slabs "

@@ -13,7 +13,7 @@ from typing import NoReturn, Sequence
 
 from pardem import __version__
 from pardem.cli.console import NORMAL, QUIET, VERBOSE, Console, mpi_rank
-from pardem.errors import InputError, RunError
+from pardem.errors import InputError, RunError, RunStopped
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -122,6 +122,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(console, str(exc), InputError.exit_code)
     except RunError as exc:
         return _fail(console, exc.message, RunError.exit_code)
+    except RunStopped as exc:  # every rank stops after the same step: no abort
+        console.error(exc.message)
+        return exc.exit_code
     except KeyboardInterrupt:
         return _fail(console, "pardem: interrupted", 130)
     except Exception:  # a bug: keep the traceback, but never leave other ranks waiting

@@ -44,6 +44,8 @@ def run_scene(scene: Scene, out: str | None, restart: str | None, console: Conso
         console.warn(choice.warning)
     console.detail(f"time step {choice.dt:.4g} s ({choice.reason})")
     from pardem.simulation import run
+    from pardem.stop_signals import StopRequests
 
-    run(scene, out, restart, console)
+    with StopRequests() as stops:  # SIGTERM, SIGUSR1, SIGUSR2: checkpoint, then stop
+        run(scene, out, restart, console, stops=stops)
     return 0

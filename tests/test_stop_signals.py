@@ -1,0 +1,157 @@
+"""A run stopped by a signal writes its checkpoint and exits 128 + the signal's number;
+its restart goes on as the whole run would, bit for bit (pardem.stop_signals)."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from pardem.errors import RunStopped
+from pardem.io.checkpoint import checkpoint_path_for, read_checkpoint
+from pardem.scene import parse_scene
+from pardem.simulation import run
+from pardem.stop_signals import STOP_POLL_STEPS, StopRequests
+
+REPO = Path(__file__).resolve().parents[1]
+
+# Spheres poured into a box: 1,700 steps, frames every 200, checkpoints every 1,000.
+POUR = """
+[simulation]
+dt = 1e-5
+steps = {steps}
+output_every = 0.002
+checkpoint_every = 0.01
+gravity = [0.0, 0.0, -9.81]
+[shapes.ball]
+kind = "superquadric"
+semi_axes = [0.0025, 0.0025, 0.0025]
+blockiness = [2.0, 2.0]
+[[insert]]
+shape = "ball"
+count = 40
+region = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.04]]
+seed = 4
+velocity = [0.0, 0.0, -1.0]
+[container]
+box = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.06]]
+"""
+
+
+class SignalledAt(StopRequests):
+    """Stop requests as if `number` arrived on the given ranks just before the run
+    loop's look at the signals number `call` (1, 2, ...: one after every stretch, which
+    ends at a frame, a checkpoint or a poll step)."""
+
+    def __init__(self, number: int, call: int, ranks: tuple[int, ...] = (0,)):
+        super().__init__()
+        self.number, self.call, self.ranks = number, call, ranks
+        self.calls = 0
+
+    def agreed(self, domain) -> int:
+        self.calls += 1
+        if self.calls >= self.call and domain.rank in self.ranks:
+            self.received = self.number
+        return super().agreed(domain)
+
+
+def _last_frame(path) -> dict[str, np.ndarray]:
+    with h5py.File(path, "r") as f:
+        frame = f["frames"][sorted(f["frames"])[-1]]
+        order = np.argsort(frame["id"][:])
+        return {name: frame[name][:][order] for name in ("id", "position", "velocity",
+                                                            "orientation", "angular_velocity")}
+
+
+def test_stop_requests_keep_the_first_signal_and_give_the_handlers_back():
+    before = {number: signal.getsignal(number) for number in (signal.SIGTERM, signal.SIGUSR1)}
+    with StopRequests() as stops:
+        os.kill(os.getpid(), signal.SIGUSR2)
+        os.kill(os.getpid(), signal.SIGUSR1)
+        assert stops.received == signal.SIGUSR2
+    assert {number: signal.getsignal(number) for number in before} == before
+
+
+def test_a_stopped_run_checkpoints_and_its_restart_ends_as_the_whole_run(tmp_path):
+    scene = parse_scene(POUR.format(steps=1700), str(tmp_path / "pour.toml"))
+    run(scene, str(tmp_path / "whole.h5"))
+    out = tmp_path / "stopped.h5"
+    # the stretches end at the frames (every 200 steps) and the polls (every 500): the
+    # fourth look is after step 600, between the scene's own checkpoints (every 1,000)
+    assert STOP_POLL_STEPS == 500
+    with pytest.raises(RunStopped) as stopped:
+        run(scene, str(out), stops=SignalledAt(signal.SIGUSR1, call=4))
+    assert stopped.value.exit_code == 128 + signal.SIGUSR1
+    assert "stopped by SIGUSR1 at step 600" in stopped.value.message
+    # the frames so far stay under the name of an incomplete file
+    assert not out.exists() and Path(str(out) + ".partial").exists()
+    checkpoint = checkpoint_path_for(out)
+    assert read_checkpoint(checkpoint).step == 600
+    run(scene, str(tmp_path / "rest.h5"), restart=str(checkpoint))
+    whole, rest = _last_frame(tmp_path / "whole.h5"), _last_frame(tmp_path / "rest.h5")
+    for name, values in whole.items():
+        np.testing.assert_array_equal(rest[name], values, err_msg=name)
+
+
+def test_without_stop_requests_a_run_stops_only_at_its_frames(tmp_path):
+    """The looks at the signals add no frames or checkpoints: the same file as a run that
+    polls."""
+    scene = parse_scene(POUR.format(steps=1700), str(tmp_path / "pour.toml"))
+    run(scene, str(tmp_path / "plain.h5"))
+    run(scene, str(tmp_path / "polled.h5"), stops=StopRequests())
+    with h5py.File(tmp_path / "plain.h5") as plain, h5py.File(tmp_path / "polled.h5") as polled:
+        assert sorted(plain["frames"]) == sorted(polled["frames"])
+        assert len(plain["frames"]) == 10  # steps 0, 200, ..., 1600 and the last, 1700
+        last = sorted(plain["frames"])[-1]
+        np.testing.assert_array_equal(plain["frames"][last]["position"][:],
+                                      polled["frames"][last]["position"][:])
+
+
+@pytest.mark.mpi(min_size=2)
+def test_one_rank_signalled_stops_every_rank_after_the_same_step(mpi_tmp_path):
+    from mpi4py import MPI
+
+    world = MPI.COMM_WORLD
+    scene = parse_scene(POUR.format(steps=1700), str(mpi_tmp_path / "pour.toml"))
+    out = mpi_tmp_path / "two.h5"
+    with pytest.raises(RunStopped) as stopped:
+        run(scene, str(out), stops=SignalledAt(signal.SIGTERM, call=1, ranks=(1,)))
+    assert stopped.value.exit_code == 128 + signal.SIGTERM
+    assert world.allgather(stopped.value.message) == [stopped.value.message] * world.size
+    assert "at step 200" in stopped.value.message  # the first stretch's end
+    world.Barrier()
+    assert read_checkpoint(checkpoint_path_for(out)).step == 200
+
+
+def test_sigterm_to_pardem_run_writes_a_checkpoint_and_exits_143(tmp_path):
+    """A real signal, sent once the run writes its frames: one line, exit 128 + 15."""
+    scene = tmp_path / "long.toml"
+    scene.write_text(POUR.format(steps=10_000_000))
+    out = tmp_path / "long.h5"
+    env = {**os.environ, "PARDEM_COMPILE_AHEAD": "0"}
+    process = subprocess.Popen([sys.executable, "-m", "pardem", "-q", "run", str(scene),
+                                "--out", str(out)], cwd=tmp_path, env=env,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 240.0  # a cold cache compiles first
+        while not Path(str(out) + ".partial").exists():
+            assert process.poll() is None, process.communicate()
+            assert time.monotonic() < deadline, "the run wrote no frame"
+            time.sleep(0.1)
+        process.send_signal(signal.SIGTERM)
+        _, stderr = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 128 + signal.SIGTERM
+    stops = [line for line in stderr.splitlines() if "stopped by SIGTERM" in line]
+    assert len(stops) == 1 and "Traceback" not in stderr, stderr
+    step = read_checkpoint(checkpoint_path_for(out)).step
+    assert step > 0 and f"at step {step} " in stops[0]
+    assert not out.exists() and Path(str(out) + ".partial").exists()
