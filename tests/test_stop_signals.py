@@ -17,7 +17,7 @@ from pardem.errors import RunStopped
 from pardem.io.checkpoint import checkpoint_path_for, read_checkpoint
 from pardem.scene import parse_scene
 from pardem.simulation import run
-from pardem.stop_signals import STOP_POLL_STEPS, StopRequests
+from pardem.stop_signals import STOP_POLL_SECONDS, STOP_POLL_STEPS, StopRequests
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -54,11 +54,11 @@ class SignalledAt(StopRequests):
         self.number, self.call, self.ranks = number, call, ranks
         self.calls = 0
 
-    def agreed(self, domain) -> int:
+    def agreed(self, domain, seconds_per_step: float = 0.0) -> int:
         self.calls += 1
         if self.calls >= self.call and domain.rank in self.ranks:
             self.received = self.number
-        return super().agreed(domain)
+        return super().agreed(domain, 0.0)  # polls every STOP_POLL_STEPS, however slow
 
 
 def _last_frame(path) -> dict[str, np.ndarray]:
@@ -76,6 +76,20 @@ def test_stop_requests_keep_the_first_signal_and_give_the_handlers_back():
         os.kill(os.getpid(), signal.SIGUSR1)
         assert stops.received == signal.SIGUSR2
     assert {number: signal.getsignal(number) for number in before} == before
+
+
+def test_a_slow_run_looks_at_the_signals_every_few_seconds():
+    from pardem.parallel.domain import Domain
+
+    serial = Domain(None, 0, 0.0, 1.0, 0.1, "scene.toml", 0.1)
+    stops = StopRequests()
+    assert stops.poll_steps == STOP_POLL_STEPS
+    stops.agreed(serial, 1e-4)  # 500 steps: 0.05 s
+    assert stops.poll_steps == STOP_POLL_STEPS
+    stops.agreed(serial, 0.5)   # a large bed: a look every STOP_POLL_SECONDS
+    assert stops.poll_steps == int(STOP_POLL_SECONDS / 0.5)
+    stops.agreed(serial, 60.0)  # slower than that: every step
+    assert stops.poll_steps == 1
 
 
 def test_a_stopped_run_checkpoints_and_its_restart_ends_as_the_whole_run(tmp_path):

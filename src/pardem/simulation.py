@@ -47,7 +47,7 @@ from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, START_UNPACK,
                              advance_general, advance_spheres, begin_step, scratch_arrays,
                              select_advance, serial_ghosts, wall_forces)
-from pardem.stop_signals import STOP_POLL_STEPS, StopRequests, signal_name
+from pardem.stop_signals import StopRequests, signal_name
 from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
@@ -981,11 +981,13 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
             write(writer)
         while sim.step_index < steps:
             next_stop = min(steps, (sim.step_index // output_every + 1) * output_every)
-            for every in (balance_every, checkpoint_every, STOP_POLL_STEPS if stops else 0):
+            for every in (balance_every, checkpoint_every, stops.poll_steps if stops else 0):
                 if every:
                     next_stop = min(next_stop, (sim.step_index // every + 1) * every)
-            sim.step(next_stop - sim.step_index)
-            if stops is not None and (number := stops.agreed(sim.domain)):
+            stretch_started, stretch = time.perf_counter(), next_stop - sim.step_index
+            sim.step(stretch)
+            if stops is not None and (number := stops.agreed(
+                    sim.domain, (time.perf_counter() - stretch_started) / stretch)):
                 write_checkpoint(checkpoint_path, sim)
                 raise RunStopped(
                     f"pardem: stopped by {signal_name(number)} at step {sim.step_index} "

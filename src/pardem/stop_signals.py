@@ -6,10 +6,12 @@ Slurm sends SIGTERM to every task of a job that is cancelled or reaches its time
 forwards SIGUSR1 and SIGUSR2 to every rank and waits; a SIGTERM it forwards too, but
 kills the ranks a few seconds later, so under mpirun send SIGUSR1.
 
-The handler only records the signal. The run loop asks every STOP_POLL_STEPS steps
+The handler only records the signal. The run loop asks every `poll_steps` steps
 (`agreed`: one Allreduce on K ranks, so all ranks stop after the same step even when
-only some got the signal), then writes a checkpoint and ends with exit 128 + the
-signal's number, the frames so far left in FILE.h5.partial (named as incomplete);
+only some got the signal): STOP_POLL_STEPS, or fewer when the slowest rank's steps
+would take longer than STOP_POLL_SECONDS, so that a large bed too stops well within
+Slurm's KillWait. It then writes a checkpoint and ends with exit 128 + the signal's
+number, the frames so far left in FILE.h5.partial (named as incomplete);
 `pardem run SCENE --restart FILE.restart.h5 --out OTHER.h5` goes on from there, bit for
 bit as the run would have (tests/test_stop_signals.py).
 """
@@ -22,8 +24,9 @@ import numpy as np
 
 STOP_SIGNALS = (signal.SIGTERM, signal.SIGUSR1, signal.SIGUSR2)
 # Steps between two looks at the signals: one Allreduce on K ranks, ~1e-7 s a step in
-# the seed's beds; a 20,000-grain bed (30 ms a step) looks every 15 s.
+# the seed's beds; at most STOP_POLL_SECONDS of the slowest rank's steps.
 STOP_POLL_STEPS = 500
+STOP_POLL_SECONDS = 5.0
 
 
 class StopRequests:
@@ -31,6 +34,7 @@ class StopRequests:
 
     def __init__(self) -> None:
         self.received = 0
+        self.poll_steps = STOP_POLL_STEPS  # steps to the next look (agreed sets it)
         self._previous: dict[int, object] = {}
 
     def install(self) -> StopRequests:
@@ -57,10 +61,14 @@ class StopRequests:
         if not self.received:
             self.received = int(number)
 
-    def agreed(self, domain) -> int:
+    def agreed(self, domain, seconds_per_step: float = 0.0) -> int:
         """The largest signal number any rank received (collective over the domain's
-        ranks; 0: none)."""
-        return int(domain.max(np.array([float(self.received)]))[0])
+        ranks; 0: none). seconds_per_step: this rank's wall time per step since the last
+        look; the slowest rank's sets poll_steps, the same on every rank."""
+        number, slowest = domain.max(np.array([float(self.received), float(seconds_per_step)]))
+        self.poll_steps = (STOP_POLL_STEPS if not slowest > 0.0 else
+                           int(max(1.0, min(STOP_POLL_STEPS, STOP_POLL_SECONDS / slowest))))
+        return int(number)
 
 
 def signal_name(number: int) -> str:
