@@ -9,12 +9,12 @@ import sys
 import time
 from pathlib import Path
 
-import h5py
 import numpy as np
 import pytest
 
 from pardem.errors import RunStopped
 from pardem.io.checkpoint import checkpoint_path_for, read_checkpoint
+from pardem.io.reader import open_output
 from pardem.scene import parse_scene
 from pardem.simulation import run
 from pardem.stop_signals import STOP_POLL_SECONDS, STOP_POLL_STEPS, StopRequests
@@ -62,11 +62,8 @@ class SignalledAt(StopRequests):
 
 
 def _last_frame(path) -> dict[str, np.ndarray]:
-    with h5py.File(path, "r") as f:
-        frame = f["frames"][sorted(f["frames"])[-1]]
-        order = np.argsort(frame["id"][:])
-        return {name: frame[name][:][order] for name in ("id", "position", "velocity",
-                                                            "orientation", "angular_velocity")}
+    with open_output(path) as output:
+        return output.frame(output.frames[-1])
 
 
 def test_stop_requests_keep_the_first_signal_and_give_the_handlers_back():
@@ -119,12 +116,11 @@ def test_without_stop_requests_a_run_stops_only_at_its_frames(tmp_path):
     scene = parse_scene(POUR.format(steps=1700), str(tmp_path / "pour.toml"))
     run(scene, str(tmp_path / "plain.h5"))
     run(scene, str(tmp_path / "polled.h5"), stops=StopRequests())
-    with h5py.File(tmp_path / "plain.h5") as plain, h5py.File(tmp_path / "polled.h5") as polled:
-        assert sorted(plain["frames"]) == sorted(polled["frames"])
-        assert len(plain["frames"]) == 10  # steps 0, 200, ..., 1600 and the last, 1700
-        last = sorted(plain["frames"])[-1]
-        np.testing.assert_array_equal(plain["frames"][last]["position"][:],
-                                      polled["frames"][last]["position"][:])
+    with open_output(tmp_path / "plain.h5") as plain, open_output(tmp_path / "polled.h5") as polled:
+        assert plain.frames == polled.frames
+        assert len(plain.frames) == 10  # steps 0, 200, ..., 1600 and the last, 1700
+        np.testing.assert_array_equal(plain.frame(plain.frames[-1])["position"],
+                                      polled.frame(polled.frames[-1])["position"])
 
 
 @pytest.mark.mpi(min_size=2)

@@ -44,11 +44,11 @@ from pardem.parallel.domain import Domain, domain_extent
 from pardem.parallel.slabs import SlabDecomposition
 from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix
+from pardem.shapes.table import ShapeTable, kernel_array
 from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, START_UNPACK,
                              advance_general, advance_spheres, begin_step, scratch_arrays,
                              select_advance, serial_ghosts, wall_forces)
 from pardem.stop_signals import StopRequests, signal_name
-from pardem.shapes.table import ShapeTable, kernel_array
 
 if TYPE_CHECKING:
     from pardem.io.checkpoint import Checkpoint
@@ -980,10 +980,15 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
         if restart is None:  # a restart's frame at its start is in the earlier output
             write(writer)
         while sim.step_index < steps:
-            next_stop = min(steps, (sim.step_index // output_every + 1) * output_every)
-            for every in (balance_every, checkpoint_every, stops.poll_steps if stops else 0):
+            # the next frame, balance, checkpoint or the end; and a look at the signals
+            boundary = min(steps, (sim.step_index // output_every + 1) * output_every)
+            for every in (balance_every, checkpoint_every):
                 if every:
-                    next_stop = min(next_stop, (sim.step_index // every + 1) * every)
+                    boundary = min(boundary, (sim.step_index // every + 1) * every)
+            next_stop = boundary
+            if stops is not None:
+                poll = stops.poll_steps
+                next_stop = min(boundary, (sim.step_index // poll + 1) * poll)
             stretch_started, stretch = time.perf_counter(), next_stop - sim.step_index
             sim.step(stretch)
             if stops is not None and (number := stops.agreed(
@@ -994,9 +999,7 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
                     f"(t = {sim.time:.6g} s) with checkpoint {checkpoint_path}; go on with "
                     f"--restart {checkpoint_path} --out NEW.h5 (the frames so far: "
                     f"{writer.partial_path})", number)
-            if sim.step_index % output_every and sim.step_index < steps and not any(
-                    every and sim.step_index % every == 0
-                    for every in (balance_every, checkpoint_every)):
+            if sim.step_index < boundary:
                 continue  # a stop only to look at the signals
             if balance_every and sim.step_index % balance_every == 0:
                 before = sim.balance()
