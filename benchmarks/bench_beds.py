@@ -31,6 +31,8 @@ SHAPES = {
     "superquadric n=3.5": 'kind = "superquadric"\nsemi_axes = [1.0, 1.0, 1.5]\nblockiness = [3.5, 3.5]',
     "poly-superquadric": ('kind = "poly-superquadric"\nsemi_axes_plus = [1.2, 1.0, 1.5]\n'
                           'semi_axes_minus = [0.9, 0.8, 1.0]\nblockiness = [4.0, 4.0]'),
+    "poly-superquadric n=2 (egg)": ('kind = "poly-superquadric"\nsemi_axes_plus = [1.0, 1.0, 1.6]\n'
+                                    'semi_axes_minus = [1.0, 1.0, 1.0]\nblockiness = [2.0, 2.0]'),
     "multi-superquadric (2 spheres)": (
         'kind = "multi-superquadric"\nelements = [\n'
         '  { semi_axes = [1.0, 1.0, 1.0], blockiness = [2.0, 2.0], offset = [-0.7, 0.0, 0.0] },\n'

@@ -1,4 +1,5 @@
-"""The plain n1 = n2 scalar path of the narrow phase equals the general path."""
+"""The plain n1 = n2 scalar path of the narrow phase equals the general path, for
+superquadrics and for poly-superquadrics (each octant's semi-axes)."""
 from __future__ import annotations
 
 import numpy as np
@@ -15,18 +16,26 @@ def random_rotation(rng):
     return rot
 
 
-def plain(rng, n, bed):
+def plain(rng, n, bed, poly=False):
+    """n1 = n2 = n; poly: each negative semi-axis 0.5 - 1 times the positive one."""
     a = rng.uniform(0.5, 1.5)
     axes = (a, a, 1.5 * a) if bed else tuple(a * rng.uniform(1.0, 3.0, 3))
-    return np.array([axes[0], axes[0], axes[1], axes[1], axes[2], axes[2], n, n])
+    minus = np.array(axes) * (rng.uniform(0.5, 1.0, 3) if poly else 1.0)
+    return np.array([axes[0], minus[0], axes[1], minus[1], axes[2], minus[2], n, n])
+
+
+def mean_radius(p):
+    """The cube root of the mean octant's semi-axes product (the equal-volume radius of
+    a plain superquadric's box proportions; any positive scale serves the solve)."""
+    return np.cbrt(np.prod((p[0:6:2] + p[1:6:2]) / 2))
 
 
 def solve(plain_path, p_i, o_i, R_i, p_j, o_j, R_j, X, lam, warm):
     work, system, morph = narrow.make_workspace()
     normal = np.zeros(3)
     point = np.zeros(3)
-    r_i = np.cbrt(p_i[0] * p_i[2] * p_i[4])
-    r_j = np.cbrt(p_j[0] * p_j[2] * p_j[4])
+    r_i = mean_radius(p_i)
+    r_j = mean_radius(p_j)
     X = X.copy()
     overlap, status, iterations, lam = narrow.solve_element_pair_on(
         plain_path, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam, warm, narrow.DEFAULT_TOLERANCE,
@@ -42,14 +51,15 @@ def check_equal(fast, general):
     np.testing.assert_allclose(fast[6], general[6], rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("poly", [False, True], ids=["superquadric", "poly"])
 @pytest.mark.parametrize("n", [2.0, 3.5, 4.0, 6.0, 8.0, "mixed"])
-def test_plain_path_equals_general_path_cold_and_warm(n):
+def test_plain_path_equals_general_path_cold_and_warm(n, poly):
     rng = np.random.default_rng(7)
     for k in range(150):
         n_i, n_j = rng.choice([2.0, 3.5, 4.0, 6.0, 8.0], 2) if n == "mixed" else (n, n)
         bed = k % 2 == 0
-        p_i, p_j = plain(rng, n_i, bed), plain(rng, n_j, bed)
-        if n_i == 2.0 and n_j == 2.0 and bed:
+        p_i, p_j = plain(rng, n_i, bed, poly), plain(rng, n_j, bed, poly)
+        if n_i == 2.0 and n_j == 2.0 and bed and not poly:
             p_j[4] = p_j[5] = p_j[0]  # one sphere is enough to leave the analytic path
         assert narrow.is_plain_separable(p_i) and narrow.is_plain_separable(p_j)
         R_i, R_j = random_rotation(rng), random_rotation(rng)
@@ -71,10 +81,14 @@ def test_plain_path_equals_general_path_cold_and_warm(n):
         assert warm[0][2] == warm[1][2]
 
 
-def test_selection_needs_plain_and_equal_exponents():
+def test_selection_needs_equal_exponents():
     p = np.array([1.0, 1.0, 0.8, 0.8, 1.5, 1.5, 4.0, 4.0])
     assert narrow.is_plain_separable(p)
-    for k, value in ((1, 1.1), (3, 0.7), (5, 1.4), (7, 3.5)):
+    for k, value in ((1, 1.1), (3, 0.7), (5, 1.4)):  # poly-superquadric octants
+        q = p.copy()
+        q[k] = value
+        assert narrow.is_plain_separable(q)
+    for k, value in ((6, 3.5), (7, 3.5)):  # n1 != n2: the nested function
         q = p.copy()
         q[k] = value
         assert not narrow.is_plain_separable(q)
@@ -84,8 +98,8 @@ def test_solver_paths_is_plain_only_for_a_table_of_plain_elements():
     p = np.array([[1.0, 1.0, 0.8, 0.8, 1.5, 1.5, 4.0, 4.0], [2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]])
     assert narrow.solver_paths(p) is narrow.PLAIN_ONLY
     poly = p.copy()
-    poly[1, 3] = 1.5  # r_y- != r_y+: a poly-superquadric
+    poly[1, 3] = 1.5  # r_y- != r_y+: a poly-superquadric, plain too
+    assert narrow.solver_paths(poly) is narrow.PLAIN_ONLY
     nested = p.copy()
     nested[0, 7] = 3.0  # n1 != n2
-    for table in (poly, nested):
-        assert narrow.solver_paths(table) is narrow.SOME_GENERAL
+    assert narrow.solver_paths(nested) is narrow.SOME_GENERAL

@@ -14,9 +14,17 @@ from pardem.shapes.quaternion import quat_to_matrix
 OUTPUTS = ("overlap", "normal", "point", "midway", "lambda", "iterations")
 
 
-def plain(semi_axes, n):
+def plain(semi_axes, n, minus=None):
+    """n1 = n2 = n; minus: the negative semi-axes of a poly-superquadric."""
     a, b, c = semi_axes
-    return np.array([a, a, b, b, c, c, n, n], dtype=float)
+    am, bm, cm = semi_axes if minus is None else minus
+    return np.array([a, am, b, bm, c, cm, n, n], dtype=float)
+
+
+def mean_radius(p):
+    """The cube root of the mean octant's semi-axes product (a plain superquadric's
+    equal-volume proportions; any positive scale serves the solve)."""
+    return np.prod((p[0:6:2] + p[1:6:2]) / 2) ** (1 / 3)
 
 
 def random_rotation(rng):
@@ -26,8 +34,9 @@ def random_rotation(rng):
     return rot
 
 
-def warm_pairs(rng, count, n, motion, overlaps):
-    """Pairs of random plain elements (aspect ratios up to 3) in random poses, placed
+def warm_pairs(rng, count, n, motion, overlaps, poly=False):
+    """Pairs of random plain elements (aspect ratios up to 3; poly: each negative
+    semi-axis 0.5 - 1 times the positive one) in random poses, placed
     along their contact normal so that the overlap is uniform in `overlaps` (fractions
     of the smaller equal-volume radius; negative: apart), each solved cold, then moved
     by `motion` (of that radius) and turned by as much: the warm solve of the next step.
@@ -35,9 +44,11 @@ def warm_pairs(rng, count, n, motion, overlaps):
     work, system, morph = narrow.make_workspace()
     pairs = []
     while len(pairs) < count:
-        p_i = plain(rng.uniform(0.5, 1.5, 3), n)
-        p_j = plain(rng.uniform(0.5, 1.5, 3), n)
-        r_i, r_j = np.prod(p_i[[0, 2, 4]]) ** (1 / 3), np.prod(p_j[[0, 2, 4]]) ** (1 / 3)
+        plus_i, plus_j = rng.uniform(0.5, 1.5, 3), rng.uniform(0.5, 1.5, 3)
+        shrink_i, shrink_j = (rng.uniform(0.5, 1.0, (2, 3)) if poly else np.ones((2, 3)))
+        p_i = plain(plus_i, n, plus_i * shrink_i)
+        p_j = plain(plus_j, n, plus_j * shrink_j)
+        r_i, r_j = mean_radius(p_i), mean_radius(p_j)
         scale = min(r_i, r_j)
         R_i, R_j = random_rotation(rng), random_rotation(rng)
         o_i = rng.normal(size=3)
@@ -96,20 +107,26 @@ def batch_solves(pairs, tolerance):
     return results
 
 
+@pytest.mark.parametrize("poly", [False, True], ids=["superquadric", "poly"])
 @pytest.mark.parametrize("n", [4.0, 2.0])
-def test_a_lane_is_the_scalar_solve_bit_for_bit(n):
+def test_a_lane_is_the_scalar_solve_bit_for_bit(n, poly):
     """Every lane the batch finishes equals solve_element_pair's result in every bit:
     overlap, normal, contact point, midway point, multiplier and iteration count. The
     small motions and overlaps of a bed (up to 1e-4 of the size: two Newton steps) are
     nearly all finished in the batch; larger motions and deep overlaps leave lanes to
-    the scalar fallback. Touching and separated pairs are both covered."""
-    rng = np.random.default_rng(int(n))
+    the scalar fallback. Touching and separated pairs are both covered, for
+    superquadrics and for poly-superquadrics (a lane picks the octants' semi-axes)."""
+    rng = np.random.default_rng(int(n) + (10 if poly else 0))
     tolerance = 1e-10
     bed = (-0.02, 0.02)
+    # deep overlaps (0.1 - 0.3 of the radius, rare in a bed) leave more lanes to the
+    # fallback: finished 92 - 94 % of n = 4 superquadric pairs, 83 - 91 % of poly ones
+    # (four seeds)
+    deep = 0.75 if poly else 0.9
     for motion, overlaps, least_finished in ((1e-9, bed, 0.95), (1e-7, bed, 0.95),
                                              (1e-4, bed, 0.9), (1e-2, bed, 0.0),
-                                             (1e-9, (0.1, 0.3), 0.9)):
-        pairs = warm_pairs(rng, 96, n, motion, overlaps)
+                                             (1e-9, (0.1, 0.3), deep)):
+        pairs = warm_pairs(rng, 96, n, motion, overlaps, poly)
         scalar = scalar_solves(pairs, tolerance)
         batched = batch_solves(pairs, tolerance)
         finished = [ok for ok, _ in batched]
@@ -141,8 +158,11 @@ def test_only_the_pairs_the_lane_covers_are_batchable():
     assert not wb.batchable(plain((1.0, 1.0, 1.5), 8.0), plain((1.0, 1.0, 1.5), 8.0), 2.0)
     assert not wb.batchable(grain, grain, 5.0)  # raw F (m = 1)
     poly = grain.copy()
-    poly[1] = 0.7  # r+ != r-: a poly-superquadric
-    assert not wb.batchable(poly, grain, 2.0) and not wb.batchable(grain, poly, 2.0)
+    poly[1] = 0.7  # r+ != r-: a poly-superquadric, its octants picked by the lane
+    assert wb.batchable(poly, grain, 2.0) and wb.batchable(grain, poly, 2.0)
+    egg = plain((1.0, 1.0, 1.6), 2.0, (1.0, 1.0, 1.0))  # a poly-superquadric of n = 2,
+    assert wb.batchable(egg, sphere, 2.0)               # not a sphere
+    assert not wb.batchable(plain((1.0, 1.0, 1.5), 3.5, (0.8, 1.0, 1.0)), grain, 2.0)
     nested = grain.copy()
     nested[7] = 3.0  # n1 != n2
     assert not wb.batchable(nested, grain, 2.0)

@@ -39,8 +39,9 @@ Robustness (docs/physics.md, "Contact detection"):
   G < 0 there (STATUS_LAST_ITERATE), else the contact of the two equal-volume spheres
   (STATUS_SPHERE_FALLBACK).
 Fast paths: two spheres (n1 = n2 = 2 and six equal semi-axes) are solved analytically;
-two plain elements (r+ = r- on every axis) with n1 = n2 each run the same iteration on
-scalars (plain_midway_newton; selected by is_plain_separable in solve_element_pair).
+two plain elements (n1 = n2: superquadrics, and poly-superquadrics with each octant's
+semi-axes) run the same iteration on scalars (plain_midway_newton; selected by
+is_plain_separable in solve_element_pair).
 Integer blockiness uses the repeated-squaring branch inside pardem.shapes.kernels.
 """
 from __future__ import annotations
@@ -52,8 +53,8 @@ from numba import njit, typeof, types
 from numba.extending import overload
 
 from pardem.jit import kernel
-from pardem.shapes.kernels import (plain_separable_grad, plain_separable_grad_hess, shape_function_grad,
-                                   shape_function_grad_hess)
+from pardem.shapes.kernels import (plain_separable_grad, plain_separable_grad_hess, reciprocal_axes,
+                                   shape_function_grad, shape_function_grad_hess)
 from pardem.contact import defaults
 from pardem.dynamics.rotation import quat_multiply
 from pardem.shapes.quaternion import quat_to_matrix
@@ -510,26 +511,28 @@ def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
 
 # ------------------------------------------------- plain n1 = n2 pairs on scalars
 # The same Newton iteration as midway_point_newton, the same decisions and results to
-# rounding, for two plain elements (r+ = r-) with n1 = n2: the separable kernel's
-# diagonal Hessian is rotated once, reciprocal semi-axes are precomputed and values,
+# rounding, for two plain elements (n1 = n2; a poly-superquadric's octant semi-axes
+# picked by sign): the separable kernel's diagonal Hessian is rotated once, reciprocal
+# semi-axes are precomputed and values,
 # gradients and Hessians stay in scalars (workspace rows and array views cost several
 # times the separable arithmetic; benchmarks/README.md, "Narrow phase").
 
 
 @kernel(inline="always")
 def is_plain_separable(params):
-    """r+ = r- on every axis and n1 = n2 (the plain fast path applies)."""
-    return params[0] == params[1] and params[2] == params[3] and params[4] == params[5] and params[6] == params[7]
+    """n1 = n2: F is separable and the plain fast path applies (a poly-superquadric's
+    octants too: the plain kernels pick each octant's semi-axes)."""
+    return params[6] == params[7]
 
 
 @kernel(inline="always")
 def plain_value_grad_diag(x, y, z, axes, n, exponent):
-    """G at own-frame (x, y, z) of a plain n1 = n2 element, axes = reciprocal semi-axes.
+    """G at own-frame (x, y, z) of a plain n1 = n2 element, axes = its reciprocal_axes.
 
     Returns (G, g0, g1, g2, d0, d1, d2, w): Hess G = diag(d) + w grad G grad G^T, the
     scalar form of common_exponent_transform (c (H + k gF gF^T) = c H + (k / c) gG gG^T).
     """
-    F, g0, g1, g2, d0, d1, d2 = plain_separable_grad_hess(x, y, z, axes[0], axes[1], axes[2], n)
+    F, g0, g1, g2, d0, d1, d2 = plain_separable_grad_hess(x, y, z, axes, n)
     if exponent == 1.0:
         return F, g0, g1, g2, d0, d1, d2, 0.0
     h = max(F + 1.0, DENSITY_FLOOR)
@@ -641,8 +644,8 @@ def plain_midway_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
     Same arguments, iteration and return; work rows 2 and 6 receive the gradients of i
     and j at the last iterate (the Hessians are not kept: the surface step needs none).
     """
-    axes_i = (1.0 / p_i[0], 1.0 / p_i[2], 1.0 / p_i[4])
-    axes_j = (1.0 / p_j[0], 1.0 / p_j[2], 1.0 / p_j[4])
+    axes_i = reciprocal_axes(p_i)
+    axes_j = reciprocal_axes(p_j)
     n_i = p_i[6]
     n_j = p_j[6]
     pose = (o_ij[0], o_ij[1], o_ij[2], R_ij[0, 0], R_ij[0, 1], R_ij[0, 2],
@@ -834,15 +837,13 @@ def surface_distance(params, origin, rot, X0, n, t, length_tolerance, grad, plai
     ny = rot[0, 1] * n[0] + rot[1, 1] * n[1] + rot[2, 1] * n[2]
     nz = rot[0, 2] * n[0] + rot[1, 2] * n[1] + rot[2, 2] * n[2]
     inv_n1 = 1.0 / params[6]
-    ia = 1.0 / params[0]
-    ib = 1.0 / params[2]
-    ic = 1.0 / params[4]
+    axes = reciprocal_axes(params)
     previous = abs(t)
     for iteration in range(SURFACE_MAX_ITERATIONS):
         if plain is None:  # PLAIN_ONLY (midway_solve)
-            F, g0, g1, g2 = plain_separable_grad(x0 + t * nx, y0 + t * ny, z0 + t * nz, ia, ib, ic, params[6])
+            F, g0, g1, g2 = plain_separable_grad(x0 + t * nx, y0 + t * ny, z0 + t * nz, axes, params[6])
         elif plain:
-            F, g0, g1, g2 = plain_separable_grad(x0 + t * nx, y0 + t * ny, z0 + t * nz, ia, ib, ic, params[6])
+            F, g0, g1, g2 = plain_separable_grad(x0 + t * nx, y0 + t * ny, z0 + t * nz, axes, params[6])
         else:
             F = shape_function_grad(params, x0 + t * nx, y0 + t * ny, z0 + t * nz, grad)
             g0 = grad[0]

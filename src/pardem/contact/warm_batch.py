@@ -1,7 +1,7 @@
 """Warm midway-point solves in batches: the common case of a step, several pairs at a
 time in SIMD (seed Eqs. 12-13).
 
-In a bed most solves are warm pairs of plain elements (r+ = r-, n1 = n2) that converge
+In a bed most solves are warm pairs of plain elements (n1 = n2) that converge
 within one or two Newton steps from the last step's midway point, followed by one or
 two surface iterations each for gamma and tau. One such solve is a long chain of
 dependent square roots and divisions; queued as columns of a structure-of-arrays batch,
@@ -22,62 +22,62 @@ never a different answer. In the seed's bed it finishes 97 % of the solves while
 grains pour and all but 0.004 % once they have settled (benchmarks/README.md, "Warm
 solves in SIMD batches").
 
-Eligible pairs (`batchable`): both elements plain with the same blockiness n in {2, 4}
-and the distance-like exponent m = n (contact.defaults.DISTANCE_MIN_BLOCKINESS <= n),
-so that every root is a square root (narrow.blockiness_root) and every power a product
-(shapes.kernels._power); other pairs keep the scalar solve.
+Eligible pairs (`batchable`): both elements plain (superquadrics or poly-superquadrics:
+a lane picks each octant's semi-axes by sign, as the scalar kernels do) with the same
+blockiness n in {2, 4} and the distance-like exponent m = n
+(contact.defaults.DISTANCE_MIN_BLOCKINESS <= n), so that every root is a square root
+(narrow.blockiness_root) and every power a product (shapes.kernels._power); other pairs
+keep the scalar solve.
 """
 import math
 
 from pardem.contact.narrow import (BORDERED_MIN_DET, DENSITY_FLOOR, LAMBDA_STEP_CAP,
                                    PREDICTED_STEP_FACTOR, SINGULAR_PIVOT, STEP_CAP,
-                                   plain_taylor)
+                                   is_sphere, plain_taylor)
 from pardem.jit import kernel
 
-# Pairs per batch: WB_ROWS (56) rows of WARM_BATCH float64, 14 KB, beside the contact
+# Pairs per batch: WB_ROWS (62) rows of WARM_BATCH float64, 15.5 KB, beside the contact
 # laws' 15 KB queue in a 32 KB L1 data cache.
 WARM_BATCH = 32
 
 # Rows of the batch (WB_ROWS, WARM_BATCH), inputs: world origin and row-major rotation of
-# each element, the warm start (world midway point, multiplier), the semi-axes and n of
-# each element, the scale (the smaller equal-volume radius) ...
+# each element, the warm start (world midway point, multiplier), the six semi-axes
+# (r+x, r-x, r+y, r-y, r+z, r-z) and n of each element, the scale (the smaller
+# equal-volume radius) ...
 WB_OI = 0        # 0-2
 WB_RI = 3        # 3-11
 WB_OJ = 12       # 12-14
 WB_RJ = 15       # 15-23
 WB_X = 24        # 24-26
 WB_LAM = 27
-WB_AXES_I = 28   # 28-30, then WB_N_I
-WB_N_I = 31
-WB_AXES_J = 32   # 32-34, then WB_N_J
-WB_N_J = 35
-WB_SCALE = 36
+WB_AXES_I = 28   # 28-33, then WB_N_I
+WB_N_I = 34
+WB_AXES_J = 35   # 35-40, then WB_N_J
+WB_N_J = 41
+WB_SCALE = 42
 # ... outputs
-WB_OVERLAP = 37
-WB_NORMAL = 38   # 38-40
-WB_POINT = 41    # 41-43
-WB_ITERATIONS = 44
-WB_OK = 45       # 1.0: the lane's result stands; 0.0: re-solve with solve_element_pair
-WB_MIDWAY = 46   # 46-48: the new midway point (world)
-WB_NEW_LAM = 49  # |lambda| of the solution
+WB_OVERLAP = 43
+WB_NORMAL = 44   # 44-46
+WB_POINT = 47    # 47-49
+WB_ITERATIONS = 50
+WB_OK = 51       # 1.0: the lane's result stands; 0.0: re-solve with solve_element_pair
+WB_MIDWAY = 52   # 52-54: the new midway point (world)
+WB_NEW_LAM = 55  # |lambda| of the solution
 # ... and between the two passes of solve_warm_batch
-WB_STEP = 50     # 50-52: the point after the first full Newton step (i's frame)
-WB_STEP_LAM = 53
-WB_MERIT = 54    # |r|^2 at the start
-WB_MORE = 55     # 1.0: the column needs the second pass
-WB_ROWS = 56
+WB_STEP = 56     # 56-58: the point after the first full Newton step (i's frame)
+WB_STEP_LAM = 59
+WB_MERIT = 60    # |r|^2 at the start
+WB_MORE = 61     # 1.0: the column needs the second pass
+WB_ROWS = 62
 
 
 @kernel(inline="always")
 def batchable(p_i, p_j, distance_min_blockiness):
     """True when the pair's warm solve can run in a batch (module docstring)."""
     n = p_i[6]
-    return (p_i[0] == p_i[1] and p_i[2] == p_i[3] and p_i[4] == p_i[5] and p_i[6] == p_i[7]
-            and p_j[0] == p_j[1] and p_j[2] == p_j[3] and p_j[4] == p_j[5]
-            and p_j[6] == p_j[7] and p_j[6] == n and (n == 2.0 or n == 4.0)
-            and distance_min_blockiness <= n
-            and not (p_i[0] == p_i[2] == p_i[4] and n == 2.0
-                     and p_j[0] == p_j[2] == p_j[4]))  # two spheres: the closed form
+    return (p_i[6] == p_i[7] and p_j[6] == p_j[7] and p_j[6] == n
+            and (n == 2.0 or n == 4.0) and distance_min_blockiness <= n
+            and not (is_sphere(p_i) and is_sphere(p_j)))  # two spheres: the closed form
 
 
 @kernel(inline="always")
@@ -91,13 +91,10 @@ def queue_warm_pair(batch, column, o_i, R_i, o_j, R_j, X, lam, p_i, p_j, scale):
             batch[(WB_RI + 3 * a + b) * WARM_BATCH + column] = R_i[a, b]
             batch[(WB_RJ + 3 * a + b) * WARM_BATCH + column] = R_j[a, b]
     batch[WB_LAM * WARM_BATCH + column] = lam
-    batch[(WB_AXES_I + 0) * WARM_BATCH + column] = p_i[0]
-    batch[(WB_AXES_I + 1) * WARM_BATCH + column] = p_i[2]
-    batch[(WB_AXES_I + 2) * WARM_BATCH + column] = p_i[4]
+    for a in range(6):
+        batch[(WB_AXES_I + a) * WARM_BATCH + column] = p_i[a]
+        batch[(WB_AXES_J + a) * WARM_BATCH + column] = p_j[a]
     batch[WB_N_I * WARM_BATCH + column] = p_i[6]
-    batch[(WB_AXES_J + 0) * WARM_BATCH + column] = p_j[0]
-    batch[(WB_AXES_J + 1) * WARM_BATCH + column] = p_j[2]
-    batch[(WB_AXES_J + 2) * WARM_BATCH + column] = p_j[4]
     batch[WB_N_J * WARM_BATCH + column] = p_j[6]
     batch[WB_SCALE * WARM_BATCH + column] = scale
 
@@ -106,10 +103,13 @@ def queue_warm_pair(batch, column, o_i, R_i, o_j, R_j, X, lam, p_i, p_j, scale):
 
 
 @kernel(inline="always")
-def _grad_hess(x, y, z, ia, ib, ic, n, four):
+def _grad_hess(x, y, z, axes, n, four):
     """shapes.kernels.plain_separable_grad_hess for n = 4 (four) or 2, where
     _power(t, n - 2, True) is 1.0 * t * t or 1.0 (written in place: each inlined helper
     costs Numba's front end compile time)."""
+    ia = axes[0] if x >= 0.0 else axes[1]
+    ib = axes[2] if y >= 0.0 else axes[3]
+    ic = axes[4] if z >= 0.0 else axes[5]
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic
@@ -124,8 +124,11 @@ def _grad_hess(x, y, z, ia, ib, ic, n, four):
 
 
 @kernel(inline="always")
-def _grad(x, y, z, ia, ib, ic, n, four):
+def _grad(x, y, z, axes, n, four):
     """shapes.kernels.plain_separable_grad (n = 4 or 2, as _grad_hess)."""
+    ia = axes[0] if x >= 0.0 else axes[1]
+    ib = axes[2] if y >= 0.0 else axes[3]
+    ic = axes[4] if z >= 0.0 else axes[5]
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic
@@ -138,9 +141,9 @@ def _grad(x, y, z, ia, ib, ic, n, four):
 
 
 @kernel(inline="always")
-def _value_grad_diag(x, y, z, ia, ib, ic, n, four):
+def _value_grad_diag(x, y, z, axes, n, four):
     """narrow.plain_value_grad_diag with the exponent m = n (> 1)."""
-    F, g0, g1, g2, d0, d1, d2 = _grad_hess(x, y, z, ia, ib, ic, n, four)
+    F, g0, g1, g2, d0, d1, d2 = _grad_hess(x, y, z, axes, n, four)
     h = max(F + 1.0, DENSITY_FLOOR)
     inv_m = 1.0 / n
     root = math.sqrt(math.sqrt(h)) if four else math.sqrt(h)  # narrow.blockiness_root
@@ -149,23 +152,23 @@ def _value_grad_diag(x, y, z, ia, ib, ic, n, four):
 
 
 @kernel(inline="always")
-def _own(x, y, z, ia, ib, ic, n, four):
+def _own(x, y, z, axes, n, four):
     """narrow.plain_own."""
-    G, g0, g1, g2, d0, d1, d2, w = _value_grad_diag(x, y, z, ia, ib, ic, n, four)
+    G, g0, g1, g2, d0, d1, d2, w = _value_grad_diag(x, y, z, axes, n, four)
     return (G, g0, g1, g2, d0 + w * g0 * g0, w * g0 * g1, w * g0 * g2, d1 + w * g1 * g1,
             w * g1 * g2, d2 + w * g2 * g2)
 
 
 @kernel(inline="always")
-def _framed(x, y, z, ox, oy, oz, r00, r01, r02, r10, r11, r12, r20, r21, r22, ia, ib, ic,
-            n, four):
+def _framed(x, y, z, ox, oy, oz, r00, r01, r02, r10, r11, r12, r20, r21, r22, axes, n,
+            four):
     """narrow.plain_framed."""
     dx = x - ox
     dy = y - oy
     dz = z - oz
     G, g0, g1, g2, d0, d1, d2, w = _value_grad_diag(
         r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz,
-        r02 * dx + r12 * dy + r22 * dz, ia, ib, ic, n, four)
+        r02 * dx + r12 * dy + r22 * dz, axes, n, four)
     G0 = r00 * g0 + r01 * g1 + r02 * g2
     G1 = r10 * g0 + r11 * g1 + r12 * g2
     G2 = r20 * g0 + r21 * g1 + r22 * g2
@@ -185,9 +188,9 @@ def _framed(x, y, z, ox, oy, oz, r00, r01, r02, r10, r11, r12, r20, r21, r22, ia
 
 
 @kernel(inline="always")
-def _surface_step(x0, y0, z0, nx, ny, nz, t, ia, ib, ic, n, inv_n, four):
+def _surface_step(x0, y0, z0, nx, ny, nz, t, axes, n, inv_n, four):
     """One iteration of narrow.surface_distance: (t + dt, |dt|, slope != 0)."""
-    F, g0, g1, g2 = _grad(x0 + t * nx, y0 + t * ny, z0 + t * nz, ia, ib, ic, n, four)
+    F, g0, g1, g2 = _grad(x0 + t * nx, y0 + t * ny, z0 + t * nz, axes, n, four)
     h = max(F + 1.0, DENSITY_FLOOR)
     root = math.sqrt(math.sqrt(h)) if four else math.sqrt(h)
     slope = inv_n * root / h * (g0 * nx + g1 * ny + g2 * nz)
@@ -196,14 +199,14 @@ def _surface_step(x0, y0, z0, nx, ny, nz, t, ia, ib, ic, n, inv_n, four):
 
 
 @kernel(inline="always")
-def _surface_distance(x0, y0, z0, nx, ny, nz, t, length_tolerance, ia, ib, ic, n, four):
+def _surface_distance(x0, y0, z0, nx, ny, nz, t, length_tolerance, axes, n, four):
     """narrow.surface_distance from own-frame X0 and n, for at most two iterations:
     (t, settled) with settled False where the scalar loop would go on or fail."""
     inv_n = 1.0 / n
     previous = abs(t)
-    t1, step1, ok1 = _surface_step(x0, y0, z0, nx, ny, nz, t, ia, ib, ic, n, inv_n, four)
+    t1, step1, ok1 = _surface_step(x0, y0, z0, nx, ny, nz, t, axes, n, inv_n, four)
     done1 = step1 <= length_tolerance or step1 * step1 * step1 <= length_tolerance * previous * previous
-    t2, step2, ok2 = _surface_step(x0, y0, z0, nx, ny, nz, t1, ia, ib, ic, n, inv_n, four)
+    t2, step2, ok2 = _surface_step(x0, y0, z0, nx, ny, nz, t1, axes, n, inv_n, four)
     done2 = step2 <= length_tolerance or step2 * step2 * step2 <= length_tolerance * step1 * step1
     settled = ok1 and (done1 or (ok2 and done2))
     t_end = t1 if done1 else t2
@@ -216,7 +219,8 @@ def _surface_distance(x0, y0, z0, nx, ny, nz, t, length_tolerance, ia, ib, ic, n
 @kernel(inline="always")
 def _lane_pose(batch, c):
     """Column c's world pose of element i, j's pose in i's frame (narrow.relative_pose),
-    the reciprocal semi-axes, n and the scale, as one tuple of scalars."""
+    the reciprocal semi-axes of i and j (shapes.kernels.reciprocal_axes), n and the
+    scale, as tuples of scalars."""
     oi0 = batch[(WB_OI + 0) * WARM_BATCH + c]
     oi1 = batch[(WB_OI + 1) * WARM_BATCH + c]
     oi2 = batch[(WB_OI + 2) * WARM_BATCH + c]
@@ -250,12 +254,18 @@ def _lane_pose(batch, c):
                 i01 * j02 + i11 * j12 + i21 * j22,
                 i02 * j00 + i12 * j10 + i22 * j20, i02 * j01 + i12 * j11 + i22 * j21,
                 i02 * j02 + i12 * j12 + i22 * j22)
-    axes = (1.0 / batch[(WB_AXES_I + 0) * WARM_BATCH + c],
-            1.0 / batch[(WB_AXES_I + 1) * WARM_BATCH + c],
-            1.0 / batch[(WB_AXES_I + 2) * WARM_BATCH + c],
-            1.0 / batch[(WB_AXES_J + 0) * WARM_BATCH + c],
-            1.0 / batch[(WB_AXES_J + 1) * WARM_BATCH + c],
-            1.0 / batch[(WB_AXES_J + 2) * WARM_BATCH + c])
+    axes = ((1.0 / batch[(WB_AXES_I + 0) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_I + 1) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_I + 2) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_I + 3) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_I + 4) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_I + 5) * WARM_BATCH + c]),
+            (1.0 / batch[(WB_AXES_J + 0) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_J + 1) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_J + 2) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_J + 3) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_J + 4) * WARM_BATCH + c],
+             1.0 / batch[(WB_AXES_J + 5) * WARM_BATCH + c]))
     return world_i, relative, axes, batch[WB_N_I * WARM_BATCH + c], batch[WB_SCALE * WARM_BATCH + c]
 
 
@@ -264,10 +274,10 @@ def _lane_evaluate(x, y, z, lam, relative, axes, n, four, scale):
     """plain_midway_newton's evaluation at (x, y, z, lam): G, gradient and Hessian of
     both elements and the residual's |r|^2 and max |r| (plain_residual)."""
     ox, oy, oz, r00, r01, r02, r10, r11, r12, r20, r21, r22 = relative
-    ia_i, ib_i, ic_i, ia_j, ib_j, ic_j = axes
-    own_i = _own(x, y, z, ia_i, ib_i, ic_i, n, four)
+    axes_i, axes_j = axes
+    own_i = _own(x, y, z, axes_i, n, four)
     framed_j = _framed(x, y, z, ox, oy, oz, r00, r01, r02, r10, r11, r12, r20, r21, r22,
-                       ia_j, ib_j, ic_j, n, four)
+                       axes_j, n, four)
     G_i, gi0, gi1, gi2 = own_i[0], own_i[1], own_i[2], own_i[3]
     G_j, gj0, gj1, gj2 = framed_j[0], framed_j[1], framed_j[2], framed_j[3]
     l2 = lam * lam
@@ -382,7 +392,7 @@ def _lane_contact(x, y, z, G_i, gi0, gi1, gi2, G_j, gj0, gj1, gj2, relative, axe
     (apart) or contact_from_midway's surface points (touching). Returns (overlap,
     normal, point in i's frame, settled)."""
     ox, oy, oz, r00, r01, r02, r10, r11, r12, r20, r21, r22 = relative
-    ia_i, ib_i, ic_i, ia_j, ib_j, ic_j = axes
+    axes_i, axes_j = axes
     norm_i = math.sqrt(gi0 ** 2 + gi1 ** 2 + gi2 ** 2)
     nx = gi0 / norm_i
     ny = gi1 / norm_i
@@ -396,8 +406,7 @@ def _lane_contact(x, y, z, G_i, gi0, gi1, gi2, G_j, gj0, gj1, gj2, relative, axe
         0.0 * (x - 0.0) + 1.0 * (y - 0.0) + 0.0 * (z - 0.0),
         0.0 * (x - 0.0) + 0.0 * (y - 0.0) + 1.0 * (z - 0.0),
         1.0 * nx + 0.0 * ny + 0.0 * nz, 0.0 * nx + 1.0 * ny + 0.0 * nz,
-        0.0 * nx + 0.0 * ny + 1.0 * nz, -G_i / norm_i, length_tolerance, ia_i, ib_i,
-        ic_i, n, four)
+        0.0 * nx + 0.0 * ny + 1.0 * nz, -G_i / norm_i, length_tolerance, axes_i, n, four)
     # tau: j's surface, j posed by (o_ij, R_ij)
     dx = x - ox
     dy = y - oy
@@ -406,7 +415,7 @@ def _lane_contact(x, y, z, G_i, gi0, gi1, gi2, G_j, gj0, gj1, gj2, relative, axe
         r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz,
         r02 * dx + r12 * dy + r22 * dz, r00 * nx + r10 * ny + r20 * nz,
         r01 * nx + r11 * ny + r21 * nz, r02 * nx + r12 * ny + r22 * nz,
-        -G_j / slope_j, length_tolerance, ia_j, ib_j, ic_j, n, four)
+        -G_j / slope_j, length_tolerance, axes_j, n, four)
     half = 0.5 * (gamma + tau)
     if G_i < 0.0:
         return (gamma - tau, nx, ny, nz, x + half * nx, y + half * ny, z + half * nz,

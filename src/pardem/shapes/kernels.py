@@ -186,14 +186,27 @@ def _separable_grad_hess(X, Y, Z, n, use_int, dh, d2h):
     return (xn2 * X) * X + (yn2 * Y) * Y + (zn2 * Z) * Z
 
 
-# Plain elements (r+ = r- on every axis) with n1 = n2 = n: no octant selection, the
-# reciprocal semi-axes (ia, ib, ic) come precomputed and everything is returned as
-# scalars (the narrow phase's fast path keeps them in registers, no arrays).
+# Plain elements, n1 = n2 = n: F is separable. The reciprocal semi-axes come
+# precomputed as one tuple (x+, x-, y+, y-, z+, z-), r+ = r- for a superquadric, an
+# octant's picked by the coordinate's sign for a poly-superquadric (seed Eqs. 3-11, as
+# _octant_axis), and everything is returned as scalars (the narrow phase's fast path
+# keeps them in registers, no arrays).
 
 
 @kernel(inline="always")
-def plain_separable_grad(x, y, z, ia, ib, ic, n):
-    """F = |x ia|^n + |y ib|^n + |z ic|^n - 1 and its gradient, as (F, gx, gy, gz)."""
+def reciprocal_axes(p):
+    """The plain kernels' axes tuple of an element's parameters: 1 / (r+x, r-x, r+y,
+    r-y, r+z, r-z)."""
+    return (1.0 / p[0], 1.0 / p[1], 1.0 / p[2], 1.0 / p[3], 1.0 / p[4], 1.0 / p[5])
+
+
+@kernel(inline="always")
+def plain_separable_grad(x, y, z, axes, n):
+    """F = |x ia|^n + |y ib|^n + |z ic|^n - 1 and its gradient, as (F, gx, gy, gz); ia,
+    ib, ic the octant's reciprocal semi-axes from `axes` (reciprocal_axes)."""
+    ia = axes[0] if x >= 0.0 else axes[1]
+    ib = axes[2] if y >= 0.0 else axes[3]
+    ic = axes[4] if z >= 0.0 else axes[5]
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic
@@ -205,8 +218,12 @@ def plain_separable_grad(x, y, z, ia, ib, ic, n):
 
 
 @kernel(inline="always")
-def plain_separable_grad_hess(x, y, z, ia, ib, ic, n):
-    """F, its gradient and its (diagonal) Hessian as (F, gx, gy, gz, hxx, hyy, hzz)."""
+def plain_separable_grad_hess(x, y, z, axes, n):
+    """F, its gradient and its (diagonal) Hessian as (F, gx, gy, gz, hxx, hyy, hzz), on
+    the octant's semi-axes as plain_separable_grad."""
+    ia = axes[0] if x >= 0.0 else axes[1]
+    ib = axes[2] if y >= 0.0 else axes[3]
+    ic = axes[4] if z >= 0.0 else axes[5]
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic
