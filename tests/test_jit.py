@@ -1,9 +1,11 @@
-"""pardem.jit.kernel: cached Numba kernels without reference counting."""
+"""pardem.jit.kernel: cached Numba kernels without reference counting; pardem.jit.select."""
+import re
+
 import numpy as np
 import pytest
 from numba import njit
 
-from pardem.jit import NO_REFCOUNT, kernel
+from pardem.jit import NO_REFCOUNT, kernel, select
 
 
 @njit
@@ -71,3 +73,21 @@ def test_kernels_divide_by_zero_as_numpy_does():
 
     assert ratio(1.0, 0.0) == np.inf
     assert np.isnan(ratio(0.0, 0.0))
+
+
+@kernel
+def _octant_axes(x, plus, minus, out):
+    for k in range(x.size):
+        out[k] = select(x[k] >= 0.0, plus, minus)
+
+
+def test_select_is_a_conditional_expression_without_a_branch():
+    """pardem.jit.select: the value of `if_true if condition else if_false` (-0.0 picks
+    the positive octant, as the conditional expression does), and a loop of it is one
+    vectorised block with no branch of its own."""
+    x = np.array([-2.0, -0.0, 0.0, 3.0, np.nan] * 4)
+    out = np.empty_like(x)
+    _octant_axes(x, 1.5, 0.5, out)
+    np.testing.assert_array_equal(out, [1.5 if v >= 0.0 else 0.5 for v in x])
+    text = _llvm(_octant_axes, x, 1.5, 0.5, out)
+    assert re.search(r"select <\d+ x i1>", text)

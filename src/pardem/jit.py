@@ -22,8 +22,9 @@ from __future__ import annotations
 import pickle
 from pathlib import Path
 
-from numba import njit
+from numba import njit, types
 from numba.core.options import DefaultOptions
+from numba.extending import intrinsic
 
 NO_REFCOUNT = {"_nrt": False} if hasattr(DefaultOptions, "_nrt") else {}
 
@@ -34,6 +35,21 @@ def kernel(func=None, *, inline: str = "never"):
     if func is None:
         return njit(**options)
     return njit(**options)(func)
+
+
+@intrinsic
+def select(typingctx, condition, if_true, if_false):
+    """`if_true if condition else if_false` as one LLVM select: both values are computed,
+    and the kernel gets no branch. A conditional expression is a branch and a join in
+    Numba's IR, and its front end's time grows with their number in an inlined kernel
+    (the batched warm solves: benchmarks/README.md, "Start-up"). For values without side
+    effects only (a kernel's arithmetic under NumPy's error model)."""
+    if not isinstance(condition, types.Boolean) or if_true != if_false:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.select(args[0], args[1], args[2])
+    return if_true(condition, if_true, if_false), codegen
 
 
 def cached_signatures(cache_dir: str | Path) -> dict[str, list[str]]:

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 
-from pardem.jit import kernel
+from pardem.jit import kernel, select
 
 
 _MAX_INT_EXPONENT = 64.0
@@ -204,9 +204,9 @@ def reciprocal_axes(p):
 def plain_separable_grad(x, y, z, axes, n):
     """F = |x ia|^n + |y ib|^n + |z ic|^n - 1 and its gradient, as (F, gx, gy, gz); ia,
     ib, ic the octant's reciprocal semi-axes from `axes` (reciprocal_axes)."""
-    ia = axes[0] if x >= 0.0 else axes[1]
-    ib = axes[2] if y >= 0.0 else axes[3]
-    ic = axes[4] if z >= 0.0 else axes[5]
+    ia = select(x >= 0.0, axes[0], axes[1])
+    ib = select(y >= 0.0, axes[2], axes[3])
+    ic = select(z >= 0.0, axes[4], axes[5])
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic
@@ -221,9 +221,9 @@ def plain_separable_grad(x, y, z, axes, n):
 def plain_separable_grad_hess(x, y, z, axes, n):
     """F, its gradient and its (diagonal) Hessian as (F, gx, gy, gz, hxx, hyy, hzz), on
     the octant's semi-axes as plain_separable_grad."""
-    ia = axes[0] if x >= 0.0 else axes[1]
-    ib = axes[2] if y >= 0.0 else axes[3]
-    ic = axes[4] if z >= 0.0 else axes[5]
+    ia = select(x >= 0.0, axes[0], axes[1])
+    ib = select(y >= 0.0, axes[2], axes[3])
+    ic = select(z >= 0.0, axes[4], axes[5])
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic
