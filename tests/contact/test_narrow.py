@@ -336,9 +336,12 @@ def test_predicted_newton_exit_equals_fresh_evaluation(n):
     assert predicted > 0  # the predicted exit was exercised
 
 
-@pytest.mark.parametrize("exponent", [1.0, 2.0, 2.5, 4.0, 7.0])
+@pytest.mark.parametrize("exponent", [1.0, 2.0, 2.5, 4.0, 7.0, 8.0])
 def test_blockiness_root_equals_pow(exponent):
-    for h in (0.0, 1e-300, 1e-5, 0.3, 1.0, 2.7, 1e40):
+    """Square-root chains for 2, 4 and 8 (within an ulp of pow), pow otherwise."""
+    hs = [0.0, 1e-300, 1e-5, 0.3, 1.0, 2.7, 1e40]
+    hs += list(np.exp(np.random.default_rng(5).uniform(np.log(1e-12), np.log(1e3), 2000)))
+    for h in hs:
         assert narrow.blockiness_root(h, exponent) == pytest.approx(h ** (1.0 / exponent), rel=4e-16)
 
 
