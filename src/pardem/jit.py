@@ -42,8 +42,9 @@ def select(typingctx, condition, if_true, if_false):
     """`if_true if condition else if_false` as one LLVM select: both values are computed,
     and the kernel gets no branch. A conditional expression is a branch and a join in
     Numba's IR, and its front end's time grows with their number in an inlined kernel
-    (the batched warm solves: benchmarks/README.md, "Start-up"). For values without side
-    effects only (a kernel's arithmetic under NumPy's error model)."""
+    (the batched warm solves: benchmarks/README.md, "The octant pick without a branch").
+    For values without side effects only (a kernel's arithmetic under NumPy's error
+    model)."""
     if not isinstance(condition, types.Boolean) or if_true != if_false:
         return None
 

@@ -517,9 +517,9 @@ def midway_point_newton(p_i, p_j, o_ij, R_ij, exponent, scale, X, lam, tolerance
 # The same Newton iteration as midway_point_newton, the same decisions and results to
 # rounding, for two plain elements (n1 = n2; a poly-superquadric's octant semi-axes
 # picked by sign): the separable kernel's diagonal Hessian is rotated once, reciprocal
-# semi-axes are precomputed and values,
-# gradients and Hessians stay in scalars (workspace rows and array views cost several
-# times the separable arithmetic; benchmarks/README.md, "Narrow phase").
+# semi-axes are precomputed and values, gradients and Hessians stay in scalars
+# (workspace rows and array views cost several times the separable arithmetic;
+# benchmarks/README.md, "Narrow phase").
 
 
 @kernel(inline="always")

@@ -34,7 +34,8 @@ import math
 from pardem.contact.narrow import (BORDERED_MIN_DET, DENSITY_FLOOR, LAMBDA_STEP_CAP,
                                    PREDICTED_STEP_FACTOR, SINGULAR_PIVOT, STEP_CAP,
                                    is_sphere, plain_taylor)
-from pardem.jit import kernel, select
+from pardem.jit import kernel
+from pardem.shapes.kernels import octant_axes
 
 # Pairs per batch: WB_ROWS (62) rows of WARM_BATCH float64, 15.5 KB, beside the contact
 # laws' 15 KB queue in a 32 KB L1 data cache.
@@ -107,9 +108,7 @@ def _grad_hess(x, y, z, axes, n, four):
     """shapes.kernels.plain_separable_grad_hess for n = 4 (four) or 2, where
     _power(t, n - 2, True) is 1.0 * t * t or 1.0 (written in place: each inlined helper
     costs Numba's front end compile time)."""
-    ia = select(x >= 0.0, axes[0], axes[1])
-    ib = select(y >= 0.0, axes[2], axes[3])
-    ic = select(z >= 0.0, axes[4], axes[5])
+    ia, ib, ic = octant_axes(x, y, z, axes)
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic
@@ -126,9 +125,7 @@ def _grad_hess(x, y, z, axes, n, four):
 @kernel(inline="always")
 def _grad(x, y, z, axes, n, four):
     """shapes.kernels.plain_separable_grad (n = 4 or 2, as _grad_hess)."""
-    ia = select(x >= 0.0, axes[0], axes[1])
-    ib = select(y >= 0.0, axes[2], axes[3])
-    ic = select(z >= 0.0, axes[4], axes[5])
+    ia, ib, ic = octant_axes(x, y, z, axes)
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic

@@ -201,12 +201,18 @@ def reciprocal_axes(p):
 
 
 @kernel(inline="always")
+def octant_axes(x, y, z, axes):
+    """The reciprocal semi-axes (ia, ib, ic) of the octant of own-frame (x, y, z): + for a
+    coordinate >= 0, as _octant_axis (selects, not branches: jit.select)."""
+    return (select(x >= 0.0, axes[0], axes[1]), select(y >= 0.0, axes[2], axes[3]),
+            select(z >= 0.0, axes[4], axes[5]))
+
+
+@kernel(inline="always")
 def plain_separable_grad(x, y, z, axes, n):
     """F = |x ia|^n + |y ib|^n + |z ic|^n - 1 and its gradient, as (F, gx, gy, gz); ia,
     ib, ic the octant's reciprocal semi-axes from `axes` (reciprocal_axes)."""
-    ia = select(x >= 0.0, axes[0], axes[1])
-    ib = select(y >= 0.0, axes[2], axes[3])
-    ic = select(z >= 0.0, axes[4], axes[5])
+    ia, ib, ic = octant_axes(x, y, z, axes)
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic
@@ -221,9 +227,7 @@ def plain_separable_grad(x, y, z, axes, n):
 def plain_separable_grad_hess(x, y, z, axes, n):
     """F, its gradient and its (diagonal) Hessian as (F, gx, gy, gz, hxx, hyy, hzz), on
     the octant's semi-axes as plain_separable_grad."""
-    ia = select(x >= 0.0, axes[0], axes[1])
-    ib = select(y >= 0.0, axes[2], axes[3])
-    ic = select(z >= 0.0, axes[4], axes[5])
+    ia, ib, ic = octant_axes(x, y, z, axes)
     X = abs(x) * ia
     Y = abs(y) * ib
     Z = abs(z) * ic
