@@ -24,8 +24,9 @@ insertion around the cached solver) and waits for the step kernel before its fir
 evaluation. Each kernel is compiled once, by one of the two processes, into the one
 cache; a kernel is the same machine code whoever compiled it, so a run is the same bit
 for bit with or without the helper (tests/test_compile_ahead.py). For the default scene
-the two processes end within a second of each other (benchmarks/README.md, "Two
-processes at a cold start").
+the helper's chain (the solver, then the step kernel that needs it) is the longer: it
+ended at 29.6 s against this process's 23.9 s (benchmarks/README.md, "A quicker front
+end").
 
 The helper is an optimisation only: if it cannot start, fails or takes longer than
 HELPER_TIMEOUT, this process compiles whatever is missing itself, as it always did.

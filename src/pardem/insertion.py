@@ -23,6 +23,7 @@ from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORP
                                    all_spheres, pose_element, solve_element_pair,
                                    solver_paths)
 from pardem.contact.obb import NO_AXIS, rounded_separating_axis
+from pardem.jit import allocating
 from pardem.shapes.quaternion import quat_to_matrix
 
 INSERT_GAP = 1e-3          # kept between inserted bodies, x the smaller equal-volume radius
@@ -40,7 +41,7 @@ def random_unit_quaternions(rng: np.random.Generator, n: int) -> np.ndarray:
     return q
 
 
-@njit(cache=True)
+@allocating
 def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_quat,
                       elem_equal_radius, gap, work, system, morph, mats, vecs, paths):
     body_rot_i, body_rot_j, elem_rot, rot_i, rot_j = mats[0], mats[1], mats[2], mats[3], mats[4]
@@ -72,7 +73,7 @@ def _elements_overlap(pi, qi, pj, qj, ei, ej, elem_params, elem_offset, elem_qua
     return overlap > -gap
 
 
-@njit(cache=True)
+@allocating
 def _spheres_overlap(pi, qi, pj, qj, ei, ej, elem_offset, elem_quat, elem_params, gap,
                      mats, vecs):
     """_elements_overlap for two sphere elements, in closed form (no Newton solver)."""
@@ -91,7 +92,7 @@ def _spheres_overlap(pi, qi, pj, qj, ei, ej, elem_offset, elem_quat, elem_params
     return elem_params[ei, 0] + elem_params[ej, 0] - np.sqrt(distance2) > -gap
 
 
-@njit(cache=True)
+@allocating
 def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                      placed_quat, placed_shape, n_placed, bound_radius, shape_elem_start,
                      elem_params, elem_offset, elem_quat, elem_equal_radius, grid_lo,
@@ -110,7 +111,7 @@ def place_candidates(cand_position, cand_quat, cand_shape, needed, placed_positi
                              grid_dims, cell_head, next_in_cell, False, paths)
 
 
-@njit(cache=True)
+@allocating
 def place_sphere_candidates(cand_position, cand_quat, cand_shape, needed, placed_position,
                             placed_quat, placed_shape, n_placed, bound_radius,
                             shape_elem_start, elem_params, elem_offset, elem_quat,

@@ -15,7 +15,8 @@ about 4 % faster, the default scene compiles about 12 % quicker (benchmarks/READ
 "Start-up"), and loops of divisions can be vectorised (forces.batch).
 
 Numba exposes the switch as the target option `_nrt`; a Numba without it gets plain
-`njit(cache=True)` (correct, only slower).
+`njit(cache=True)` (correct, only slower). A kernel compiles with pardem.front_end's
+changes to Numba's front end (the same machine code, sooner).
 """
 from __future__ import annotations
 
@@ -26,15 +27,25 @@ from numba import njit, types
 from numba.core.options import DefaultOptions
 from numba.extending import intrinsic
 
+from pardem.front_end import quicken
+
 NO_REFCOUNT = {"_nrt": False} if hasattr(DefaultOptions, "_nrt") else {}
 
 
 def kernel(func=None, *, inline: str = "never"):
-    """`@kernel` or `@kernel(inline="always")`: a cached, non-allocating Numba kernel."""
+    """`@kernel` or `@kernel(inline="always")`: a cached, non-allocating Numba kernel,
+    compiled with pardem.front_end's quicker front end."""
     options = dict(cache=True, inline=inline, error_model="numpy", **NO_REFCOUNT)
     if func is None:
-        return njit(**options)
-    return njit(**options)(func)
+        return lambda f: quicken(njit(**options)(f))
+    return quicken(njit(**options)(func))
+
+
+def allocating(func):
+    """`@allocating`: a cached Numba function with reference counting, so it may allocate
+    (the thin wrappers that make a kernel's scratch arrays), compiled with
+    pardem.front_end's quicker front end."""
+    return quicken(njit(cache=True)(func))
 
 
 @intrinsic
@@ -67,4 +78,20 @@ def cached_signatures(cache_dir: str | Path) -> dict[str, list[str]]:
             pickle.load(f)  # Numba's version
             _, overloads = pickle.loads(f.read())
         found[index.name] = sorted(str(key[0]) for key in overloads)
+    return found
+
+
+def cached_object_code(cache_dir: str | Path) -> dict[str, bytes]:
+    """The compiled code of every kernel in a Numba cache folder, keyed by data file name
+    (`module.function-line.pyXY.K.nbc`, one per signature): each file is a pickle whose
+    first item is the serialised code library (name, "object", (object code, LLVM
+    bitcode)), returned as the two joined. Two compiles whose files here are equal
+    produced the same machine code (pardem.front_end). The pickles name the kernels'
+    modules: they must be importable here."""
+    found = {}
+    for data in sorted(Path(cache_dir).rglob("*.nbc")):
+        with open(data, "rb") as f:
+            library = pickle.loads(f.read())[0]
+        _, kind, (object_code, bitcode) = library
+        found[data.name] = object_code + bitcode if kind == "object" else b""
     return found

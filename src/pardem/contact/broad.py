@@ -16,9 +16,8 @@ times their offset from the centroid). benchmarks/bench_broad.py measures both.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from pardem.jit import kernel
+from pardem.jit import allocating, kernel
 from pardem.shapes.quaternion import quat_to_matrix
 
 # History keys pack (global id, element index within its shape) into one int64:
@@ -39,7 +38,7 @@ def cell_edge_for(bound_radius: np.ndarray, skin: float) -> float:
     return float(2.0 * np.max(bound_radius) + skin) if bound_radius.size else float(skin)
 
 
-@njit(cache=True)
+@allocating
 def _build_cells(position, cell_edge, max_cells_per_body):
     """Counting sort of the rows into a uniform grid.
 
@@ -85,7 +84,7 @@ def _build_cells(position, cell_edge, max_cells_per_body):
     return cell_of_row, cell_start, rows_by_cell, dims, lo, edge
 
 
-@njit(cache=True)
+@allocating
 def _sweep_cells(position, bound_radius, global_id, id_order, id_rank, n_owned, skin,
                  cell_of_row, cell_start, rows_by_cell, dims, out_pairs):
     """Visit each row's 27 neighbour cells and write the canonical near pairs, already
@@ -189,7 +188,7 @@ def find_body_pairs(position: np.ndarray, bound_radius: np.ndarray, global_id: n
     return pairs[:count].copy()  # not the spare room
 
 
-@njit(cache=True)
+@allocating
 def _element_centres(position, quaternion, body_shape, shape_elem_start, elem_offset):
     """World centre of every element of every row, at row_elem_start[row] + local."""
     n = position.shape[0]
@@ -210,7 +209,7 @@ def _element_centres(position, quaternion, body_shape, shape_elem_start, elem_of
     return centres, row_elem_start
 
 
-@njit(cache=True)
+@allocating
 def _expand(body_pairs, body_shape, shape_elem_start, centres, row_elem_start,
             elem_bound_radius, skin, prune, out, count_only):
     """Count (or write) element pairs [row_i, elem_i, row_j, elem_j] of the body pairs.

@@ -49,10 +49,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, typeof, types
+from numba import typeof, types
 from numba.extending import overload
 
-from pardem.jit import kernel
+from pardem.jit import allocating, kernel
 from pardem.shapes.kernels import (plain_separable_grad, plain_separable_grad_hess, reciprocal_axes,
                                    shape_function_grad, shape_function_grad_hess)
 from pardem.contact import defaults
@@ -1116,7 +1116,7 @@ def solve_element_pair_on(plain, p_i, o_i, R_i, r_i, p_j, o_j, R_j, r_j, X, lam,
 # ---------------------------------------------------------------------- the sweep
 
 
-@njit(cache=True)
+@allocating
 def narrow_phase_sweep(
     pair_body_i,
     pair_body_j,

@@ -36,10 +36,9 @@ SCREEN_SWEEP)` is that screen for tests and benchmarks.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from pardem.contact.narrow import pose_element
-from pardem.jit import kernel
+from pardem.jit import allocating, kernel
 from pardem.shapes.kernels import support_bound, support_point
 from pardem.shapes.quaternion import quat_to_matrix
 
@@ -189,7 +188,7 @@ def origin_line_gap(params_i, origin_i, rot_i, params_j, origin_j, rot_j, point)
                          gy / length, gz / length, point)
 
 
-@njit(cache=True)
+@allocating
 def obb_sweep(element_pairs, position, quaternion, elem_params, elem_offset, elem_quat, screen,
               axis_cache, separated):
     """One screen (SCREEN_*) of every element pair; writes separated[p] and the cache.

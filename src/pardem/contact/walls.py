@@ -10,11 +10,10 @@ the plane, s + (overlap / 2) m (the same midpoint rule as the element pairs).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from pardem.contact.broad import ELEMENT_BITS
 from pardem.contact.narrow import element_pose
-from pardem.jit import kernel
+from pardem.jit import allocating, kernel
 from pardem.shapes.kernels import support_point
 
 
@@ -51,7 +50,7 @@ def sphere_wall_contact(centre, radius, wall_point, wall_normal, normal, point):
     return overlap
 
 
-@njit(cache=True)
+@allocating
 def wall_sweep(
     cand_body,
     cand_elem,
@@ -106,7 +105,7 @@ def box_walls(lo, hi, open_top: bool = False) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(points), np.ascontiguousarray(normals)
 
 
-@njit(cache=True)
+@allocating
 def wall_candidates(position, bound_radius, global_id, id_order, body_shape, shape_elem_start,
                     wall_point, wall_normal, skin):
     """(row, element, wall) of every element of a body whose bounding sphere is within

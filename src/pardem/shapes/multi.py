@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from numba import njit
 
+from pardem.jit import allocating
 from pardem.shapes import massprops
 from pardem.shapes.kernels import shape_function
 from pardem.shapes.quaternion import matrix_to_quaternion, normalise_quaternion, quaternion_to_matrix
@@ -117,7 +117,7 @@ def boxes_disjoint(box_a, box_b) -> bool:
     return False
 
 
-@njit(cache=True)
+@allocating
 def _line_intervals(params, base, direction, half):
     """Per line base[k] + tau direction, tau in [-half[k], half[k]]: the inside interval
     (entry, exit) and whether the line hits the element at all. Golden-section search
