@@ -32,9 +32,12 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_SCENES = (ROOT / "src/pardem/data/default.toml", ROOT / "runs/bench/pour_sphere.toml")
 
 
-def timed_check(tree: Path, scene: Path, cache: str, helper: bool = True) -> float:
+def timed_check(tree: Path, scene: Path, cache: str, helper: bool = True,
+                **variables: str) -> float:
+    """Wall time of `pardem check --compile scene` on `cache`; variables: more of the
+    environment (e.g. PARDEM_FAST_FRONT_END="0")."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(tree / "src"),
-               PARDEM_COMPILE_AHEAD="1" if helper else "0")
+               PARDEM_COMPILE_AHEAD="1" if helper else "0", **variables)
     started = time.perf_counter()
     subprocess.run([sys.executable, "-m", "pardem", "check", "--compile", str(scene)],
                    env=env, check=True, stdout=subprocess.DEVNULL, cwd=tree)

@@ -12,29 +12,18 @@ differs (none expected); exits 1 if any does.
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from pardem.jit import cached_object_code
+from bench_startup import timed_check
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_SCENES = ("src/pardem/data/default.toml", "runs/bench/pour_sphere.toml",
                   "runs/beds/egg.toml", "runs/beds/dumbbell.toml",
                   "runs/beds/cylinder-like.toml")
-
-
-def compile_scene(scene: Path, cache: str, quick: bool) -> float:
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache, PARDEM_COMPILE_AHEAD="0",
-               PARDEM_FAST_FRONT_END="1" if quick else "0")
-    started = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "pardem", "check", "--compile", str(scene)],
-                   env=env, check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
-    return time.perf_counter() - started
 
 
 def main() -> int:
@@ -54,7 +43,9 @@ def main() -> int:
             code = {}
             for quick in (True, False):
                 with tempfile.TemporaryDirectory() as cache:
-                    times[quick].append(compile_scene(scene.resolve(), cache, quick))
+                    times[quick].append(timed_check(
+                        ROOT, scene.resolve(), cache, helper=False,
+                        PARDEM_FAST_FRONT_END="1" if quick else "0"))
                     code[quick] = cached_object_code(cache)
             kernels = len(code[False])
             differ |= {name for name in code[True].keys() | code[False].keys()

@@ -6,7 +6,8 @@
 #
 # --quick shortens the long runs (fewer pairs, steps and repeats; the figures are then
 # rougher than the README's). The full suite takes about an hour on a 2-core machine,
-# --quick about 30 minutes (settling the 20k bed takes 15 of them the first time). The settled-bed checkpoints are made on first use in /tmp
+# --quick about 30 minutes (settling the 20k bed takes 15 of them the first time);
+# check_front_end.py adds about 12 minutes (about 2 with --quick). The settled-bed checkpoints are made on first use in /tmp
 # (benchmarks/settled.py). The LIGGGHTS side by side runs when `liggghts` is installed
 # (apt-get install liggghts). Exits non-zero when a benchmark fails, after running the rest.
 set -uo pipefail
@@ -24,10 +25,10 @@ if (( quick )); then
     narrow=(--pairs 1000 --repeat 3 --reference 10); stress=(--pairs 20000 --hard 500 --reference 20)
     steps=(--steps 10000); beds=(--steps 20000 --window 2000); scaling=(--steps 300)
     startup=(--repeats 1); precision=(--time 0.002 --repeat 1); ligg=10000
-    rebuild=(--repeat 50)
+    rebuild=(--repeat 50); front_end=(../src/pardem/data/default.toml ../runs/bench/pour_sphere.toml)
 else
     narrow=(); stress=(); steps=(--steps 20000); beds=(); scaling=(--steps 1000)
-    startup=(); precision=(); ligg=100000; rebuild=()
+    startup=(); precision=(); ligg=100000; rebuild=(); front_end=()
 fi
 failed=()
 
@@ -44,6 +45,7 @@ run() {  # run NAME COMMAND...: the command's output to LOG_DIR/NAME.log, timed
 }
 
 run startup "$py" bench_startup.py "${startup[@]}"
+run front-end "$py" check_front_end.py "${front_end[@]}"
 run kernels "$py" bench_kernels.py
 run narrow "$py" bench_narrow.py "${narrow[@]}"
 run stress "$py" stress_narrow.py "${stress[@]}"
