@@ -5,8 +5,8 @@ Three of its costs go without changing what it produces:
 
 1. `TargetConfig.values()`. Every overload template tried at every call site, while
    typing and again while lowering, hashes and compares the compiler flags (an array
-   load alone tries about fifty templates), and each hash reads all of the flags'
-   ~70 options through a property each. The quick version reads the same dict
+   load tries seven getitem overloads first: strings, lists, tuples, typed dicts...), and each hash reads all of the flags'
+   22 options through a property each. The quick version reads the same dict
    straight from the stored values (`_values.get(name, default)`, which is exactly
    what each property does).
 2. `ir.Loc`, a source position, is deep-copied with every statement of an inlined
@@ -17,9 +17,10 @@ Three of its costs go without changing what it produces:
    blocks x variables per inlined call. Here the copies share the scope.
 
 The machine code is the same byte for byte, object code and LLVM bitcode alike: every
-kernel of the default, sphere, egg and clump scenes was compiled with and without the
-changes (benchmarks/check_front_end.py), and tests/test_front_end.py does the same
-for a few kernels. The changes are made only while a pardem kernel compiles
+kernel of the default, sphere, egg (poly-superquadric), dumbbell (multi-superquadric)
+and cylinder-like (n1 != n2) scenes was compiled with and without the changes
+(benchmarks/check_front_end.py: 226 kernels), and tests/test_front_end.py does the
+same for a few kernels. The changes are made only while a pardem kernel compiles
 (`compiling`, which holds Numba's compiler lock, so no other thread's compile sees
 them) and only when Numba's internals are the ones they were written against
 (`available`). `PARDEM_FAST_FRONT_END=0`, set before pardem is imported, turns them
