@@ -47,8 +47,9 @@ def _shared(self, memo):
 
 
 def _changes() -> tuple:
-    """(class, attribute, replacement) for each change, or () when Numba's internals
-    differ from what they were written against (then nothing is changed)."""
+    """(class, attribute, replacement, original) for each change, original None where the
+    class has no attribute of its own; () when Numba's internals differ from what the
+    changes were written against (then nothing is changed)."""
     try:
         from numba.core import ir, targetconfig
         from numba.core.compiler import Flags
@@ -60,8 +61,10 @@ def _changes() -> tuple:
         sample.error_model = "numpy"
         if _quick_values(sample) != targetconfig.TargetConfig.values(sample):
             return ()
-        return ((targetconfig.TargetConfig, "values", _quick_values),
-                (ir.Loc, "__deepcopy__", _shared), (ir.Scope, "__deepcopy__", _shared))
+        return ((targetconfig.TargetConfig, "values", _quick_values,
+                 vars(targetconfig.TargetConfig)["values"]),
+                (ir.Loc, "__deepcopy__", _shared, None),
+                (ir.Scope, "__deepcopy__", _shared, None))
     except Exception:  # noqa: BLE001 - any surprise in Numba's internals: change nothing
         return ()
 
@@ -80,6 +83,16 @@ def enabled() -> bool:
     return available() and os.environ.get(ENABLE_VARIABLE, "1").strip() != "0"
 
 
+def _put(replacing: bool) -> None:
+    """Every change made (replacing) or undone."""
+    for owner, name, replacement, original in _CHANGES:
+        value = replacement if replacing else original
+        if value is None:
+            delattr(owner, name)
+        else:
+            setattr(owner, name, value)
+
+
 @contextmanager
 def compiling():
     """The changes in place for the duration (re-entrant: a kernel's compile compiles
@@ -88,21 +101,15 @@ def compiling():
 
     with global_compiler_lock:
         depth = getattr(_state, "depth", 0)
-        saved = [vars(owner).get(name) for owner, name, _ in _CHANGES] if depth == 0 else []
         if depth == 0:
-            for owner, name, replacement in _CHANGES:
-                setattr(owner, name, replacement)
+            _put(True)
         _state.depth = depth + 1
         try:
             yield
         finally:
             _state.depth = depth
             if depth == 0:
-                for (owner, name, _), original in zip(_CHANGES, saved):
-                    if original is None:
-                        delattr(owner, name)
-                    else:
-                        setattr(owner, name, original)
+                _put(False)
 
 
 def quicken(dispatcher):

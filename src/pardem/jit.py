@@ -36,9 +36,10 @@ def kernel(func=None, *, inline: str = "never"):
     """`@kernel` or `@kernel(inline="always")`: a cached, non-allocating Numba kernel,
     compiled with pardem.front_end's quicker front end."""
     options = dict(cache=True, inline=inline, error_model="numpy", **NO_REFCOUNT)
-    if func is None:
-        return lambda f: quicken(njit(**options)(f))
-    return quicken(njit(**options)(func))
+
+    def compiled(f):
+        return quicken(njit(**options)(f))
+    return compiled if func is None else compiled(func)
 
 
 def allocating(func):
@@ -85,13 +86,16 @@ def cached_object_code(cache_dir: str | Path) -> dict[str, bytes]:
     """The compiled code of every kernel in a Numba cache folder, keyed by data file name
     (`module.function-line.pyXY.K.nbc`, one per signature): each file is a pickle whose
     first item is the serialised code library (name, "object", (object code, LLVM
-    bitcode)), returned as the two joined. Two compiles whose files here are equal
-    produced the same machine code (pardem.front_end). The pickles name the kernels'
-    modules: they must be importable here."""
+    bitcode)), returned as the two joined (another kind of library is a ValueError).
+    Two compiles whose files here are equal produced the same machine code
+    (pardem.front_end). The pickles name the kernels' modules: they must be importable
+    here."""
     found = {}
     for data in sorted(Path(cache_dir).rglob("*.nbc")):
         with open(data, "rb") as f:
-            library = pickle.loads(f.read())[0]
-        _, kind, (object_code, bitcode) = library
-        found[data.name] = object_code + bitcode if kind == "object" else b""
+            _, kind, payload = pickle.loads(f.read())[0]
+        if kind != "object":  # another serialisation: nothing to compare byte for byte
+            raise ValueError(f"{data}: a code library of kind {kind!r}, not 'object'")
+        object_code, bitcode = payload
+        found[data.name] = object_code + bitcode
     return found
