@@ -31,7 +31,8 @@ box = [[0.0, 0.0, 0.0], [0.06, 0.06, 0.06]]
 open_top = true
 """
 
-# The example of docs/interface.md, with its inline table on one line (TOML 1.0).
+# The example of docs/interface.md, its second element's inline table over two lines as
+# there (TOML 1.1).
 INTERFACE_EXAMPLE = """
 [simulation]
 dt = 1e-5
@@ -76,7 +77,8 @@ blockiness = [3.0, 3.0]
 kind = "multi-superquadric"
 elements = [
   { semi_axes = [0.002, 0.002, 0.002], blockiness = [2.0, 2.0], offset = [-0.0015, 0, 0] },
-  { semi_axes = [0.002, 0.002, 0.002], blockiness = [2.0, 2.0], offset = [0.0015, 0, 0], orientation = [1, 0, 0, 0] },
+  { semi_axes = [0.002, 0.002, 0.002], blockiness = [2.0, 2.0], offset = [0.0015, 0, 0],
+    orientation = [1, 0, 0, 0] },
 ]
 
 [[particles]]
@@ -110,6 +112,7 @@ def test_interface_example_parses_into_validated_objects():
     assert scene.shape_names == ("grain", "pebble", "peanut")
     assert [s.index for s in scene.shapes.values()] == [0, 1, 2]
     assert scene.shapes["peanut"].kind == "multi-superquadric" and len(scene.shapes["peanut"].shape.elements) == 2
+    assert [e.offset[0] for e in scene.shapes["peanut"].shape.elements] == [-0.0015, 0.0015]
     assert scene.shapes["pebble"].material == "default"
     assert scene.particle_count == 101
     assert scene.particles[0].orientation == (1.0, 0.0, 0.0, 0.0)  # normalised

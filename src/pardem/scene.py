@@ -28,11 +28,12 @@ from __future__ import annotations
 import difflib
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Callable, Literal, Mapping
+
+import tomli  # TOML 1.1 (multi-line inline tables); the standard tomllib reads 1.0 only
 
 from pardem.contact import defaults as contact_defaults
 from pardem.errors import InputError
@@ -272,8 +273,8 @@ def load_scene(path: str | Path) -> Scene:
 def parse_scene(text: str, file: str = "<string>", path: Path | None = None) -> Scene:
     """Parse and validate scene text; ``file`` names it in error messages."""
     try:
-        document = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+        document = tomli.loads(text)
+    except tomli.TOMLDecodeError as exc:
         raise _syntax_error(file, exc) from None
     return _SceneReader(file, path).read(document, text, path)
 
@@ -281,7 +282,7 @@ def parse_scene(text: str, file: str = "<string>", path: Path | None = None) -> 
 _TOML_LOCATION = re.compile(r"\s*\(at line (\d+), column (\d+)\)\s*$")
 
 
-def _syntax_error(file: str, exc: tomllib.TOMLDecodeError) -> InputError:
+def _syntax_error(file: str, exc: tomli.TOMLDecodeError) -> InputError:
     message = str(exc)
     found = _TOML_LOCATION.search(message)
     if found:
