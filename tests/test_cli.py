@@ -146,6 +146,49 @@ def test_run_rejects_missing_restart_and_output_folder(tmp_path, capsys):
     assert "cannot write: folder" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("command", ["run", "check"])
+def test_an_output_that_is_a_folder_is_refused_before_the_run(tmp_path, capsys, command):
+    scene = _write(tmp_path, SPHERE)
+    (tmp_path / "taken").mkdir()
+    assert main([command, scene, "--out", str(tmp_path / "taken")]) == 2
+    assert capsys.readouterr().err == (f"{tmp_path / 'taken'}: cannot write: '{tmp_path / 'taken'}' "
+                                       f"is a folder; name a file\n")
+    (tmp_path / "o.restart.h5").mkdir()  # a file the run writes beside its output
+    assert main([command, scene, "--out", str(tmp_path / "o.h5")]) == 2
+    assert "o.restart.h5' is a folder" in capsys.readouterr().err
+    assert main([command, scene, "--out", str(tmp_path / "no" / "o.h5")]) == 2
+    assert "cannot write: folder" in capsys.readouterr().err
+
+
+def test_a_scene_without_particles_checks_with_a_warning_and_does_not_run(tmp_path, capsys):
+    scene = _write(tmp_path, SPHERE.split("[[particles]]")[0])
+    assert main(["check", scene]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.startswith(f"{scene}: particles: warning: none given")
+    assert captured.out.rstrip().endswith("ok")
+    assert main(["run", scene]) == 2
+    assert capsys.readouterr().err == (f"{scene}: particles: the scene has no particles to run: "
+                                       "give [[particles]] or [[insert]]\n")
+
+
+def test_check_counts_the_frames_a_run_writes(tmp_path, capsys):
+    # dt 1e-4, 250 steps: frames at 0, 100, 200 and the last step; and at most one a step
+    text = SPHERE.replace("t_end = 0.1", "steps = 250\ndt = 1e-4\noutput_every = 0.01")
+    assert main(["check", _write(tmp_path, text)]) == 0
+    assert "(4 frames to" in capsys.readouterr().out
+    assert main(["check", _write(tmp_path, text.replace("0.01", "1e-6"))]) == 0
+    assert "(251 frames to" in capsys.readouterr().out
+
+
+def test_check_tells_how_many_ranks_the_scene_takes(tmp_path, capsys):
+    # a 0.1 m box along x, balls of 2 mm radius: slabs of at least 4 mm + the skin
+    text = SPHERE + "[container]\nbox = [[-0.05, -0.05, 0.0], [0.05, 0.05, 0.1]]\n"
+    assert main(["check", _write(tmp_path, text)]) == 0
+    halo = 0.004 + 0.1 * 0.004
+    assert f"ranks              at most {int(0.1 // halo)} (slabs along x at least {halo:.4g} m wide)" \
+        in capsys.readouterr().out
+
+
 def test_run_warns_when_dt_exceeds_the_safe_step(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(simulation, "run", lambda scene, out, restart, console, stops=None: None)
     scene = _write(tmp_path, SPHERE.replace("t_end = 0.1", "t_end = 0.1\ndt = 1e-3"))

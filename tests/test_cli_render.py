@@ -71,6 +71,20 @@ def test_render_needs_a_png_name_and_a_valid_size(tmp_path, capsys):
     assert "--size must be WxH" in capsys.readouterr().err
 
 
+def test_render_into_a_missing_folder_or_onto_a_folder_exits_2_before_drawing(tmp_path, capsys,
+                                                                              monkeypatch):
+    import pardem.cli.render as command
+
+    monkeypatch.setattr(command, "render_bodies", lambda *args, **kwargs: pytest.fail("drawn"))
+    path = write_lattice(tmp_path / "bed.h5")
+    image = tmp_path / "no" / "bed.png"
+    assert main(["render", str(path), "-o", str(image)]) == 2
+    assert capsys.readouterr().err == f"{image}: -o: cannot write: folder '{image.parent}' does not exist\n"
+    (tmp_path / "taken.png").mkdir()
+    assert main(["render", str(path), "-o", str(tmp_path / "taken.png")]) == 2
+    assert "is a folder; name a file" in capsys.readouterr().err
+
+
 def test_render_of_a_missing_frame_exits_2(tmp_path, capsys):
     path = write_lattice(tmp_path / "bed.h5")
     assert main(["render", str(path), "--frame", "-2", "-o", str(tmp_path / "bed.png")]) == 2

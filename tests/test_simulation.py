@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from pardem.analysis.bed import relative_kinetic_history
-from pardem.io.checkpoint import checkpoint_path_for, read_checkpoint
+from pardem.io.checkpoint import read_checkpoint
+from pardem.io.paths import checkpoint_path_for
 from pardem.scene import parse_scene
 from pardem.simulation import run
 

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from pardem.errors import RunStopped
-from pardem.io.checkpoint import checkpoint_path_for, read_checkpoint
+from pardem.io.checkpoint import read_checkpoint
+from pardem.io.paths import checkpoint_path_for
 from pardem.io.reader import open_output
 from pardem.scene import parse_scene
 from pardem.simulation import run

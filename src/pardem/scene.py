@@ -93,6 +93,16 @@ class SimulationSettings:
     stop_at_rest: float = STOP_AT_REST_DEFAULT
     rest_hold: float = REST_HOLD_DEFAULT
 
+    def steps_between_frames(self, dt: float) -> int:
+        """output_every in steps of dt (at least one)."""
+        return max(1, int(round(self.output_every / dt)))
+
+    def frame_count(self, steps: int, dt: float) -> int:
+        """Frames a run of `steps` writes: the start, every steps_between_frames, and the
+        last step when it is off that schedule."""
+        every = self.steps_between_frames(dt)
+        return 1 + steps // every + (1 if steps % every else 0)
+
 
 @dataclass(frozen=True)
 class ContactSettings:
@@ -221,6 +231,13 @@ class Scene:
     @property
     def particle_count(self) -> int:
         return len(self.particles) + sum(ins.count for ins in self.insertions)
+
+    def require_particles(self) -> None:
+        """Bad input for a run: a scene that defines shapes but no body (a scene file
+        may leave them out, e.g. to check its shapes, but there is nothing to run)."""
+        if self.particle_count == 0:
+            raise InputError(self.file, "particles", "the scene has no particles to run: "
+                             "give [[particles]] or [[insert]]")
 
     def all_walls(self) -> tuple[Wall, ...]:
         """Explicit walls followed by the container's faces."""

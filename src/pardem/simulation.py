@@ -40,8 +40,8 @@ from pardem.forces.sweep import (STAT_BATCHED, STAT_CONTACTS, STAT_ELASTIC_ENERG
                                  STAT_SOLVES, STAT_WORST_I, STAT_WORST_J, _flush_pairs,
                                  new_stats)
 from pardem.insertion import InsertionFailed, insert_bodies
-from pardem.parallel.domain import Domain, domain_extent
-from pardem.parallel.slabs import SlabDecomposition
+from pardem.parallel.domain import Domain
+from pardem.parallel.slabs import SlabDecomposition, domain_extent, halo_width
 from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.shapes.table import ShapeTable, kernel_array
@@ -208,6 +208,7 @@ class Simulation:
         """comm: an mpi4py communicator for a decomposed run (None or one rank: serial).
         notify(line) is told, once, when the scene's kernels are not compiled yet (the
         set-up then includes their compile)."""
+        scene.require_particles()
         helper = early_helper(comm)
         try:
             self._set_up(scene, dt)
@@ -340,7 +341,7 @@ class Simulation:
                         "communication": 0.0}
         self._axis = "xyz".index(scene.simulation.decomposition_axis)
         largest_bound = float(self.table.shape_bound_radius.max())
-        self._halo = 2.0 * largest_bound + self.skin
+        self._halo = halo_width(largest_bound, self.skin)
         self._ghost_reach = (largest_bound + self.skin) * (1.0 + GHOST_REACH_SLACK)
 
     # ------------------------------------------------------------------ set-up
@@ -920,8 +921,9 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
     from mpi4py import MPI
 
     from pardem.cli.progress import Progress
-    from pardem.io.checkpoint import checkpoint_path_for, read_checkpoint, write_checkpoint
+    from pardem.io.checkpoint import read_checkpoint, write_checkpoint
     from pardem.io.frames import FrameWriter
+    from pardem.io.paths import checkpoint_path_for
 
     comm = MPI.COMM_WORLD
     say = console.info if console is not None else (lambda line: None)
@@ -940,7 +942,7 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
             f"{steps}: nothing is left to run (raise the scene's t_end or steps to go on); "
             f"no output written")
         return sim
-    output_every = max(1, int(round(scene.simulation.output_every / sim.dt)))
+    output_every = scene.simulation.steps_between_frames(sim.dt)
     balance_every = sim.balance_every_steps
     checkpoint_every = (max(1, int(round(scene.simulation.checkpoint_every / sim.dt)))
                         if scene.simulation.checkpoint_every > 0 else 0)

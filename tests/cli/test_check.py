@@ -1,4 +1,7 @@
-"""`pardem check`'s memory estimate (pardem.cli.check) against a run's own arrays."""
+"""`pardem check` (pardem.cli.check): its memory estimate against a run's own arrays; on K
+ranks, the rank count refused as a run refuses it."""
+import pytest
+
 from pardem.bodies import STATE_ARRAYS
 from pardem.cli.check import BYTES_PER_BODY, BYTES_PER_CONTACT
 from pardem.scene import parse_scene
@@ -19,3 +22,20 @@ def test_the_memory_estimate_counts_a_run_s_arrays_per_body_and_per_candidate_pa
     pair_bytes = (sim.pairs.nbytes + history.keys.nbytes + history.floats.nbytes
                   + history.ints.nbytes)
     assert pair_bytes == len(sim.pairs) * BYTES_PER_CONTACT
+
+
+@pytest.mark.mpi(min_size=2)
+def test_check_on_k_ranks_refuses_a_domain_too_narrow_for_them_as_a_run_would(tmp_path):
+    import argparse
+
+    from pardem.cli.check import check_command
+    from pardem.cli.console import Console
+    from pardem.errors import InputError
+
+    scene = tmp_path / "narrow.toml"  # every rank its own tmp_path
+    # a box 8 mm wide along x: two slabs of 4 mm, narrower than a grain's halo
+    scene.write_text(BED.format(n=4.0).replace("[0.02, 0.02, 0.05]", "[0.008, 0.02, 0.05]")
+                     .replace("[0.02, 0.02, 0.04]", "[0.008, 0.02, 0.04]").replace("40", "4"))
+    args = argparse.Namespace(scene=str(scene), out=None, compile=False)
+    with pytest.raises(InputError, match=r"simulation.decomposition_axis: .*takes at most 1 ranks"):
+        check_command(args, Console(verbosity=0, is_root=False))

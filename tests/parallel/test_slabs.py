@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
+from pardem.parallel.slabs import (OutsideDomainError, SlabDecomposition, domain_extent, halo_width,
+                                   scene_extent)
 
 
 def test_equal_slabs_split_the_extent_evenly():
@@ -69,3 +70,48 @@ def test_bad_bounds_are_refused(bounds):
     with pytest.raises(ValueError):
         SlabDecomposition(0, np.array(bounds))
 
+
+
+SCENE_WITHOUT_CONTAINER = """
+[simulation]
+steps = 10
+[shapes.grain]
+kind = "superquadric"
+semi_axes = [0.002, 0.002, 0.003]
+blockiness = [4.0, 4.0]
+[[particles]]
+shape = "grain"
+position = [-0.02, 0.0, 0.0]
+[[insert]]
+shape = "grain"
+count = 20
+region = [[0.0, 0.0, 0.0], [0.03, 0.03, 0.03]]
+"""
+
+
+@pytest.mark.parametrize("container", ["", "[container]\nbox = [[-0.05, -0.05, -0.05], [0.05, 0.05, 0.05]]\n"])
+def test_the_extent_check_estimates_holds_the_extent_of_the_run(container):
+    """`pardem check`'s extent (before insertion) against the run's (after it): the same
+    box with a container; without one, the explicit body and the insertion region's
+    span, grown by the margin, which holds the run's (the inserted bodies span less)."""
+    from pardem.scene import parse_scene
+    from pardem.simulation import Simulation
+
+    scene = parse_scene(SCENE_WITHOUT_CONTAINER + container)
+    sim = Simulation(scene)
+    bound = scene.shapes["grain"].shape.bounding_radius
+    for axis in range(3):
+        run = domain_extent(scene, axis, sim.bodies.position,
+                            sim.table.shape_bound_radius[sim.bodies.shape])
+        estimate = scene_extent(scene, axis)
+        if container:
+            assert estimate == run == (-0.05, 0.05)
+            continue
+        assert estimate[0] <= run[0] and estimate[1] >= run[1]
+        lo = -0.02 - bound if axis == 0 else -bound
+        span = 0.03 - lo
+        assert estimate == pytest.approx((lo - 0.5 * span, 0.03 + 0.5 * span), rel=1e-12)
+
+
+def test_the_halo_is_a_bounding_diameter_and_the_skin():
+    assert halo_width(0.002, 0.0004) == pytest.approx(0.0044)

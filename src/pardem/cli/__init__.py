@@ -67,6 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     check = command("check", "validate a scene; print masses, time steps and a memory estimate")
     check.add_argument("scene", metavar="SCENE.toml")
+    check.add_argument("--out", metavar="FILE.h5", help="the output file the run will write (default: simulation.output of the scene)")
     check.add_argument("--compile", action="store_true",
                        help="also compile the scene's kernels into the cache (before mpirun)")
 

@@ -24,6 +24,8 @@ import math
 
 from pardem.cli.console import Console
 from pardem.contact.history import N_FLOAT, N_INT
+from pardem.errors import InputError
+from pardem.io.paths import refuse_unwritable_output
 from pardem.scene import Scene, ShapeSpec, load_scene
 
 BYTES_PER_BODY = 3 * 8 + 9 * 3 * 8 + 4 * 8 + 2 * 8 + 3 * 8 + 9 * 8  # 384
@@ -45,6 +47,9 @@ def check_command(args: argparse.Namespace, console: Console) -> int:
     explicit = len(scene.particles)
     console.info(f"particles          {scene.particle_count} ({explicit} explicit, "
                  f"{scene.particle_count - explicit} inserted)")
+    if scene.particle_count == 0:  # a library of shapes checks, but does not run
+        console.warn(f"{scene.file}: particles: warning: none given, so `pardem run` refuses "
+                     f"this scene (give [[particles]] or [[insert]])")
     if math.isfinite(choice.rayleigh_dt):
         console.info(f"Rayleigh step      {choice.rayleigh_dt:.4g} s")
     console.info(f"time step          {choice.dt:.4g} s ({choice.reason})")
@@ -52,15 +57,17 @@ def check_command(args: argparse.Namespace, console: Console) -> int:
         console.info(f"contact time       {choice.contact_time:.4g} s at {choice.impact_speed:.3g} m/s impact")
     steps = scene.simulation.steps or math.ceil(scene.simulation.t_end / choice.dt)
     console.info(f"steps              {steps}")
+    _check_ranks(scene, console)
     if choice.warning:
         console.warn(choice.warning)
     memory, contacts = memory_estimate(scene)
     console.info(f"memory estimate    {_bytes(memory)} ({scene.particle_count} bodies x {BYTES_PER_BODY} B "
                  f"+ {contacts} contacts x {BYTES_PER_CONTACT} B)")
-    duration = scene.simulation.t_end if scene.simulation.t_end is not None else steps * choice.dt
-    frames = math.floor(duration / scene.simulation.output_every + 1e-9) + 1
+    out = args.out or scene.simulation.output
+    refuse_unwritable_output(out)
+    frames = scene.simulation.frame_count(steps, choice.dt)
     console.info(f"output estimate    {_bytes(frames * scene.particle_count * BYTES_PER_FRAME_ROW)} "
-                 f"({frames} frames to {scene.simulation.output})")
+                 f"({frames} frames to {out})")
     if args.compile:
         compile_kernels(scene, console)
     console.info("ok")
@@ -78,6 +85,24 @@ def compile_kernels(scene: Scene, console: Console) -> None:
     started = time.perf_counter()
     Simulation(scene, notify=console.info).step(1)
     console.info(f"kernels compiled and cached in {time.perf_counter() - started:.1f} s")
+
+
+def _check_ranks(scene: Scene, console: Console) -> None:
+    """Print how many ranks the scene takes; under mpirun, refuse it as a run would
+    (Domain) when the slabs of this rank count are narrower than the halo."""
+    from pardem.parallel.abort import world_size
+    from pardem.parallel.slabs import SlabDecomposition, halo_width, scene_extent
+
+    axis = "xyz".index(scene.simulation.decomposition_axis)
+    lo, hi = scene_extent(scene, axis)
+    halo = halo_width(max(s.shape.bounding_radius for s in scene.shapes.values()), scene.contact.skin)
+    slabs = SlabDecomposition.equal(axis, lo, hi, world_size())
+    console.info(f"ranks              at most {slabs.max_ranks(halo)} (slabs along "
+                 f"{scene.simulation.decomposition_axis} at least {halo:.4g} m wide)")
+    try:
+        slabs.check_width(halo)
+    except ValueError as exc:
+        raise InputError(scene.file, "simulation.decomposition_axis", str(exc)) from None
 
 
 def memory_estimate(scene: Scene) -> tuple[int, int]:

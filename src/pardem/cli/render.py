@@ -11,6 +11,7 @@ from pardem.analysis.render import RendererUnavailable, render_bodies
 from pardem.cli.analyze import frame_step
 from pardem.cli.console import Console
 from pardem.errors import InputError, RunError
+from pardem.io.paths import refuse_unwritable
 from pardem.io.reader import open_output
 from pardem.scene import parse_scene
 
@@ -18,6 +19,7 @@ from pardem.scene import parse_scene
 def render_command(args: argparse.Namespace, console: Console) -> int:
     if not args.output.lower().endswith(".png"):
         raise InputError(args.output, "-o", "the image must be a .png file")
+    refuse_unwritable(args.output, "-o")  # before the frame is read and drawn
     with open_output(args.file) as output:
         step = frame_step(output, args.frame)
         try:

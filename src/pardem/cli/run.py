@@ -7,6 +7,7 @@ from pathlib import Path
 
 from pardem.cli.console import Console
 from pardem.errors import InputError
+from pardem.io.paths import refuse_unwritable_output
 from pardem.scene import Scene, load_scene
 
 DEFAULT_SCENE = "default.toml"
@@ -31,9 +32,7 @@ def run_scene(scene: Scene, out: str | None, restart: str | None, console: Conso
     if restart is not None and not Path(restart).is_file():
         raise InputError(restart, "", "file not found")
     out = out or scene.simulation.output
-    folder = Path(out).parent
-    if not folder.is_dir():
-        raise InputError(out, "", f"cannot write: folder '{folder}' does not exist")
+    refuse_unwritable_output(out)
     if restart is not None and Path(out).exists():
         # a restart writes only the frames after its checkpoint: replacing this file
         # (most often the run before the checkpoint, or the checkpoint) would lose data

@@ -54,12 +54,6 @@ HISTORY_COLUMNS: dict[str, tuple[np.dtype, tuple[int, ...]]] = {
 }
 
 
-def checkpoint_path_for(out: str | Path) -> Path:
-    """FILE.restart.h5 beside the output FILE.h5 (interface.md)."""
-    out = Path(out)
-    return out.with_suffix(".restart.h5") if out.suffix == ".h5" else Path(str(out) + ".restart.h5")
-
-
 @dataclass
 class Checkpoint:
     """A checkpoint read back whole: plain numpy arrays and numbers."""

@@ -37,11 +37,10 @@ import numpy as np
 
 import pardem
 from pardem.io.collective import write_rows_collective
+from pardem.io.paths import partial_path_for, xdmf_path_for
 from pardem.scene import Scene, ShapeSpec
 from pardem.shapes import PolySuperquadric, Superquadric
 from pardem.shapes.table import ShapeTable
-
-PARTIAL_SUFFIX = ".partial"
 
 # name -> (dtype, trailing shape) of the per-row datasets of interface.md.
 FRAME_COLUMNS: dict[str, tuple[np.dtype, tuple[int, ...]]] = {
@@ -69,12 +68,6 @@ def polyvertex_dataset_name(count: int) -> str:
     return f"{POLYVERTEX_GROUP}/polyvertex_{count}"
 
 
-def xdmf_path_for(path: str | Path) -> Path:
-    """FILE.xdmf beside FILE.h5 (or FILE.xdmf appended when the name has no .h5)."""
-    path = Path(path)
-    return path.with_suffix(".xdmf") if path.suffix == ".h5" else Path(str(path) + ".xdmf")
-
-
 class FrameWriter:
     """Collective writer of the output file; every rank of ``comm`` makes every call."""
 
@@ -83,7 +76,7 @@ class FrameWriter:
         if shape_table.n_shapes != len(scene.shapes):
             raise ValueError(f"the shape table has {shape_table.n_shapes} shapes, the scene {len(scene.shapes)}")
         self.path = Path(path)
-        self.partial_path = Path(str(path) + PARTIAL_SUFFIX)
+        self.partial_path = partial_path_for(path)
         self.comm = comm
         self._n_shapes = shape_table.n_shapes
         self._glyph_table = _glyph_table(shape_table)

@@ -20,7 +20,8 @@ import h5py
 import numpy as np
 
 from pardem.errors import InputError
-from pardem.io.frames import FRAME_COLUMNS, PARTIAL_SUFFIX, frame_group_name
+from pardem.io.frames import FRAME_COLUMNS, frame_group_name
+from pardem.io.paths import PARTIAL_SUFFIX, partial_path_for
 
 ROOT_ATTRIBUTES = ("pardem_version", "scene", "ranks", "dt")
 FRAME_ATTRIBUTES = ("step", "time", "slab_bounds", "imbalance", "solver_failures")
@@ -39,7 +40,7 @@ class OutputFile:
         self.path = Path(path)
         self.incomplete = self.path.name.endswith(PARTIAL_SUFFIX)
         if not self.path.is_file():
-            partial = Path(str(path) + PARTIAL_SUFFIX)
+            partial = partial_path_for(path)
             hint = f" (an unfinished run left {partial.name})" if partial.is_file() else ""
             problem = "is a directory, not an output file" if self.path.is_dir() else "file not found" + hint
             raise InputError(self.file_name, "", problem)

@@ -19,7 +19,6 @@ from pardem.errors import InputError, RunError
 from pardem.parallel.native import NO_NATIVE, native_exchange
 from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
 
-DOMAIN_MARGIN = 0.5  # without a container: the bodies' span grown by this on each side
 GHOST_REFRESH = ("position", "quaternion", "predicted_velocity",
                  "predicted_angular_velocity")
 
@@ -177,21 +176,3 @@ class Domain:
         if self.comm is None:
             return np.array([cost])
         return np.array(self.comm.allgather(float(cost)))
-
-
-def domain_extent(scene, axis: int, positions: np.ndarray, bound_radius: np.ndarray) -> tuple[float, float]:
-    """The decomposed axis's extent: the container's box when there is one (bodies above
-    an open top along z are covered up to the highest body), else the bodies' span; the
-    bodies' bounding spheres are always inside it."""
-    if len(positions):
-        lo = float(np.min(positions[:, axis] - bound_radius))
-        hi = float(np.max(positions[:, axis] + bound_radius))
-    else:
-        lo, hi = 0.0, 1.0
-    if scene.container is not None:
-        lo = min(lo, scene.container.lo[axis])
-        hi = max(hi, scene.container.hi[axis])
-    else:  # nothing holds the bodies: leave them room to spread
-        margin = DOMAIN_MARGIN * max(hi - lo, float(np.max(bound_radius, initial=0.0)))
-        lo, hi = lo - margin, hi + margin
-    return lo, hi

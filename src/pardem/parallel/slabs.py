@@ -117,3 +117,44 @@ class SlabDecomposition:
                 f"slab {slab} along axis {self.axis} is {widths[slab]:g} wide, narrower "
                 f"than the halo {halo:g} (largest body diameter + skin); the domain "
                 f"[{self.lo:g}, {self.hi:g}] takes at most {self.max_ranks(halo)} ranks")
+
+
+DOMAIN_MARGIN = 0.5  # without a container: the bodies' span grown by this on each side
+
+
+def domain_extent(scene, axis: int, positions: np.ndarray, bound_radius: np.ndarray) -> tuple[float, float]:
+    """The decomposed axis's extent: the container's box when there is one (bodies above
+    an open top along z are covered up to the highest body), else the bodies' span; the
+    bodies' bounding spheres are always inside it."""
+    if len(positions):
+        lo = float(np.min(positions[:, axis] - bound_radius))
+        hi = float(np.max(positions[:, axis] + bound_radius))
+    else:
+        lo, hi = 0.0, 1.0
+    if scene.container is not None:
+        lo = min(lo, scene.container.lo[axis])
+        hi = max(hi, scene.container.hi[axis])
+    else:  # nothing holds the bodies: leave them room to spread
+        margin = DOMAIN_MARGIN * max(hi - lo, float(np.max(bound_radius, initial=0.0)))
+        lo, hi = lo - margin, hi + margin
+    return lo, hi
+
+
+def halo_width(largest_bounding_radius: float, skin: float) -> float:
+    """The narrowest slab: a body's ghost must reach no further than the next slab."""
+    return 2.0 * largest_bounding_radius + skin
+
+
+def scene_extent(scene, axis: int) -> tuple[float, float]:
+    """domain_extent before any body exists (`pardem check`): the explicit particles'
+    bounding spheres and the insertion regions (inserted bounding spheres stay inside
+    theirs). Without a container this can be wider than the run's, whose inserted
+    bodies span less than their regions."""
+    bound = {name: spec.shape.bounding_radius for name, spec in scene.shapes.items()}
+    points = [p.position for p in scene.particles]
+    radii = [bound[p.shape] for p in scene.particles]
+    for insertion in scene.insertions:
+        points += [insertion.region[0], insertion.region[1]]
+        radii += [0.0, 0.0]
+    return domain_extent(scene, axis, np.array(points, dtype=np.float64).reshape(-1, 3),
+                         np.array(radii, dtype=np.float64))
