@@ -117,3 +117,27 @@ def test_blow_up_in_the_last_step_of_a_call_stops_every_rank(phases):
     sim.step(last - 1)
     with pytest.raises(RunError, match=f"blow-up at step {last} .*overlap of particles 0 and 1"):
         sim.step(1)
+
+
+def _speed_in(message: str) -> float:
+    return float(message.split("head-on impact at ")[1].split(" m/s")[0])
+
+
+def test_the_message_tells_a_too_soft_material_from_a_too_large_step():
+    """The speed the message names is where Hertz's undamped impact of these two balls
+    (Table 1: E* = E / (2 (1 - nu^2)), R* = R / 2, m* = m / 2) reaches 0.3 R, from
+    delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5): about 19.5 m/s. Met at 30 m/s with
+    a fine step, the balls overlap that deep whatever the step (the speed named is
+    below theirs); met at 10 m/s with a coarse step, it is the step (above theirs)."""
+    radius, youngs, poisson, density = 0.0025, 1e8, 0.25, 2500.0
+    m_star = density * 4.0 / 3.0 * np.pi * radius**3 / 2.0
+    e_star = youngs / (2.0 * (1.0 - poisson**2))
+    expected = np.sqrt(16.0 * e_star * np.sqrt(radius / 2.0) * (0.3 * radius) ** 2.5 / (15.0 * m_star))
+    assert expected == pytest.approx(19.46, abs=0.01)
+    for v, dt, faster in ((15.0, 1e-7, True), (5.0, 2e-4, False)):
+        sim = Simulation(parse_scene(HEAD_ON.format(dt=dt, g=0.0, v=v)))
+        with pytest.raises(RunError) as stopped:
+            sim.step(20000)
+        speed = _speed_in(str(stopped.value))
+        assert speed == pytest.approx(expected, abs=0.05)  # printed to 3 digits
+        assert (2.0 * v > speed) == faster

@@ -31,10 +31,10 @@ from pardem.contact.walls import wall_candidates
 from pardem.contact.warm_batch import solve_warm_batch
 from pardem.dynamics.integrator import predict_velocities, rotor_kinds
 from pardem.dynamics.rotation import quat_multiply
-from pardem.dynamics.timestep import choose_time_step
+from pardem.dynamics.timestep import choose_time_step, impact_speed_for_overlap
 from pardem.errors import InputError, RunError, RunStopped
 from pardem.forces.effective import effective_modulus, slip_ratio
-from pardem.forces.normal import CLIP_NORMAL_FORCE
+from pardem.forces.normal import CLIP_NORMAL_FORCE, MAX_OVERLAP_FRACTION
 from pardem.forces.sweep import (STAT_BATCHED, STAT_CONTACTS, STAT_ELASTIC_ENERGY,
                                  STAT_FAILURES, STAT_ITERATIONS, STAT_MAX_OVERLAP_RATIO,
                                  STAT_SOLVES, STAT_WORST_I, STAT_WORST_J, _flush_pairs,
@@ -56,8 +56,8 @@ if TYPE_CHECKING:
 COLD_START_NOTICE = ("pardem: compiling this kind of scene's kernels (a first run: "
                      "they are cached for the next)")
 
-# Blow-up detection (documented in the README): a run stops with exit 1 when
-MAX_OVERLAP_FRACTION = 0.3   # an overlap exceeds this x the smaller equal-volume radius,
+# Blow-up detection (documented in the README): a run stops with exit 1 when an overlap
+# exceeds MAX_OVERLAP_FRACTION (forces.normal) x the smaller equal-volume radius,
 ENERGY_GAIN_FRACTION = 0.05  # or mechanical energy rises by this x the peak kinetic energy
 CHECK_EVERY = 100            # steps between the NaN and energy checks
 
@@ -813,8 +813,8 @@ class Simulation:
                 i, w = int(wall_stats[STAT_WORST_I]), -2 - int(wall_stats[STAT_WORST_J])
                 self._worst_overlap_ids = (int(self.bodies.id[i]), -1, w)
             if stop and not self.domain.parallel:
-                self._raise_overlap(self._worst_overlap,
-                                    _overlap_between(self._worst_overlap_ids))
+                self._raise_overlap(self._worst_overlap, _overlap_between(self._worst_overlap_ids),
+                                    self._impact_speed_at_limit(self._worst_overlap_ids))
 
     def _refuse_initial_overlap(self) -> None:
         """Bad input (exit 2), not a blow-up: the set-up's force evaluation found two
@@ -844,10 +844,12 @@ class Simulation:
         when some rank must rebuild."""
         deepest = max(self._worst_overlap, others_overlap)
         if deepest > MAX_OVERLAP_FRACTION:
-            what = " / ".join(sorted({_overlap_between(ids) for ids in
-                                      self.domain.comm.allgather(self._worst_overlap_ids)
-                                      if ids != NO_OVERLAP}))
-            self._raise_overlap(deepest, what)
+            ids = self._worst_overlap_ids
+            found = [found for found in self.domain.comm.allgather(
+                (ids, self._impact_speed_at_limit(ids) if ids != NO_OVERLAP else 0.0))
+                if found[0] != NO_OVERLAP]
+            what = " / ".join(sorted({_overlap_between(ids) for ids, _ in found}))
+            self._raise_overlap(deepest, what, np.nanmin([speed for _, speed in found] + [math.inf]))
         return bool(wish or others_rebuild)
 
     def _agree_on_overlap(self) -> None:
@@ -857,11 +859,29 @@ class Simulation:
         deepest = float(self.domain.max(np.array([self._worst_overlap]))[0])
         self._agree(False, False, deepest)
 
-    def _raise_overlap(self, worst: float, what: str) -> None:
+    def _impact_speed_at_limit(self, ids: tuple[int, int, int]) -> float:
+        """The head-on impact speed at which Hertz's law alone takes the pair `ids`
+        (_worst_overlap_ids); NaN when a body of it is not on this rank any more."""
+        first, second, wall = ids
+        rows = [np.flatnonzero(self.bodies.id == body) for body in (first, second) if body >= 0]
+        if any(row.size == 0 for row in rows):
+            return math.nan
+        names = [self.shape_names[int(self.bodies.shape[row[0]])] for row in rows]
+        if wall >= 0:
+            return impact_speed_for_overlap(self.scene, names[0], self.walls[wall].material,
+                                            MAX_OVERLAP_FRACTION, on_wall=True)
+        return impact_speed_for_overlap(self.scene, names[0], names[1], MAX_OVERLAP_FRACTION)
+
+    def _raise_overlap(self, worst: float, what: str, impact_speed: float) -> None:
+        # Too deep an overlap is too large a step for the contact, or an impact harder
+        # than the material's stiffness takes at any step: say which speed tells them apart.
+        faster = (f"Hertz's law reaches the limit in a head-on impact at {impact_speed:.3g} m/s: "
+                  f"if they met faster" if math.isfinite(impact_speed) else "if they met too fast")
         raise RunError(
             f"blow-up at step {self.step_index} (t = {self.time:.6g} s): overlap of {what} is "
             f"{worst:.2f} x the smaller equal-volume radius (limit {MAX_OVERLAP_FRACTION}); "
-            f"reduce dt (now {self.dt:.3g} s)")
+            f"{faster}, the material is too soft for the impact (raise youngs_modulus or lower "
+            f"the speeds), else reduce dt (now {self.dt:.3g} s)")
 
     def balance(self, by_time: bool = False) -> float:
         """Move the slab boundaries so each rank's cost is equal, then migrate.

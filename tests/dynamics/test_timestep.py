@@ -104,3 +104,39 @@ def test_a_given_step_above_the_safe_one_warns():
 def test_auto_without_shapes_is_bad_input():
     with pytest.raises(InputError, match="simulation.dt"):
         choose_time_step(parse_scene("[simulation]\nt_end = 1.0\n"))
+
+
+IMPACT = """
+[simulation]
+dt = "auto"
+steps = 10
+gravity = [0.0, 0.0, 0.0]
+[shapes.ball]
+kind = "superquadric"
+semi_axes = [0.0025, 0.0025, 0.0025]
+blockiness = [2.0, 2.0]
+[[particles]]
+shape = "ball"
+position = [0.01, 0.01, 0.01]
+velocity = [{v}, 0.0, 0.0]
+[container]
+box = [[0.0, 0.0, 0.0], [0.1, 0.02, 0.02]]
+"""
+
+
+def test_an_impact_too_hard_for_the_material_is_warned_of_and_its_speed_inverts_delta_max():
+    from pardem.dynamics.timestep import impact_speed_for_overlap
+
+    scene = parse_scene(IMPACT.format(v=1.0))
+    radius = 0.0025
+    mass = 2500.0 * 4.0 / 3.0 * math.pi * radius**3
+    e_star = effective_modulus(1e8, 0.25, 1e8, 0.25)  # the walls are of the default material, Table 1
+    on_wall = impact_speed_for_overlap(scene, "ball", "default", 0.3, on_wall=True)
+    assert hertz_max_overlap(mass, e_star, radius, on_wall) == pytest.approx(0.3 * radius, rel=1e-12)
+    head_on = impact_speed_for_overlap(scene, "ball", "ball", 0.3)
+    assert hertz_max_overlap(mass / 2, e_star, radius / 2, head_on) == pytest.approx(0.3 * radius, rel=1e-12)
+    assert choose_time_step(scene).impact_warning is None
+    # one ball (2 x 20 m/s head-on is the estimate for two bodies: past 19.5 m/s)
+    warning = choose_time_step(parse_scene(IMPACT.format(v=20.0))).impact_warning
+    assert warning is not None and "shapes 'ball' and 'ball' at 40 m/s" in warning
+    assert "raise youngs_modulus" in warning

@@ -58,8 +58,9 @@ def check_command(args: argparse.Namespace, console: Console) -> int:
     steps = scene.simulation.steps or math.ceil(scene.simulation.t_end / choice.dt)
     console.info(f"steps              {steps}")
     _check_ranks(scene, console)
-    if choice.warning:
-        console.warn(choice.warning)
+    for warning in (choice.warning, choice.impact_warning):
+        if warning:
+            console.warn(warning)
     memory, contacts = memory_estimate(scene)
     console.info(f"memory estimate    {_bytes(memory)} ({scene.particle_count} bodies x {BYTES_PER_BODY} B "
                  f"+ {contacts} contacts x {BYTES_PER_CONTACT} B)")

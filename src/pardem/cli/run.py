@@ -39,8 +39,9 @@ def run_scene(scene: Scene, out: str | None, restart: str | None, console: Conso
         raise InputError(out, "", "exists; a restart writes only the frames after the "
                          "checkpoint and would replace it: name a new file with --out")
     choice = choose_time_step(scene)
-    if choice.warning:
-        console.warn(choice.warning)
+    for warning in (choice.warning, choice.impact_warning):
+        if warning:
+            console.warn(warning)
     console.detail(f"time step {choice.dt:.4g} s ({choice.reason})")
     from pardem.simulation import run
     from pardem.stop_signals import StopRequests

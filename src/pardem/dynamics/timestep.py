@@ -63,6 +63,8 @@ class TimeStepChoice:
     impact_speed: float  # the impact speed contact_time was computed for [m/s]
     reason: str  # why dt is what it is, one line
     warning: str | None  # set when a given dt exceeds safe_dt
+    # set when that impact would overlap deeper than the blow-up limit (too soft a material)
+    impact_warning: str | None = None
 
 
 @dataclass(frozen=True)
@@ -91,8 +93,14 @@ def choose_time_step(scene: Scene) -> TimeStepChoice:
     rayleigh_dt, rayleigh_body = min(rayleigh, key=lambda item: item[0])
     rayleigh_bound = scene.simulation.dt_safety * rayleigh_dt
     speed, fall, given_speed = _impact_speed(scene)
-    contact_time, contact_what = _shortest_contact(scene, bodies, speed)
+    contact_time, contact_what = min(_contacts(scene, bodies, speed), key=lambda c: c[0],
+                                     default=(math.inf, "nothing"))[:2]
     hertz_bound = contact_time / HERTZ_STEPS_PER_CONTACT
+    sources = [f"free fall {fall:.3g} m"] if fall > 0.0 else []
+    sources += [f"twice the largest given speed {given_speed:.3g} m/s"] if given_speed > 0.0 else []
+    # against a wall only one body moves: the fall and the given speed once
+    wall_speed = speed - given_speed
+    impact_warning = _impact_warning(scene, bodies, speed, wall_speed)
 
     if rayleigh_bound <= hertz_bound:
         safe_reason = (
@@ -100,43 +108,68 @@ def choose_time_step(scene: Scene) -> TimeStepChoice:
             f"(R = {rayleigh_body.radius:.3g} m, material '{rayleigh_body.material}')"
         )
     else:
-        sources = [f"free fall {fall:.3g} m"] if fall > 0.0 else []
-        sources += [f"twice the largest given speed {given_speed:.3g} m/s"] if given_speed > 0.0 else []
         safe_reason = (
             f"Hertz contact time {contact_time:.3g} s / {HERTZ_STEPS_PER_CONTACT:g} for {contact_what} "
             f"at {speed:.3g} m/s ({' plus '.join(sources)})"
         )
     safe_dt = min(rayleigh_bound, hertz_bound)
     if given == "auto":
-        return TimeStepChoice(safe_dt, safe_dt, rayleigh_dt, contact_time, speed, "auto: " + safe_reason, None)
+        return TimeStepChoice(safe_dt, safe_dt, rayleigh_dt, contact_time, speed, "auto: " + safe_reason, None,
+                              impact_warning)
     warning = None
     if given > safe_dt:
         warning = (
             f"{scene.file}: simulation.dt: warning: {given:g} s exceeds the safe step {safe_dt:.3g} s "
             f"({safe_reason}); the run may be inaccurate or unstable"
         )
-    return TimeStepChoice(given, safe_dt, rayleigh_dt, contact_time, speed, "given in simulation.dt", warning)
+    return TimeStepChoice(given, safe_dt, rayleigh_dt, contact_time, speed, "given in simulation.dt", warning,
+                          impact_warning)
 
 
 def _bodies_in_use(scene: Scene) -> list[_Body]:
     """One entry per shape that bodies use (every shape when the scene has no bodies)."""
     used = {p.shape for p in scene.particles} | {ins.shape for ins in scene.insertions}
     names = [name for name in scene.shapes if name in used] or list(scene.shapes)
-    bodies = []
-    for name in names:
-        spec = scene.shapes[name]
-        material = scene.materials[spec.material]
-        bodies.append(
-            _Body(
-                shape=name,
-                radius=min(e.shape.equal_volume_radius for e in spec.shape.elements),
-                mass=material.density * spec.shape.volume,
-                youngs_modulus=material.youngs_modulus,
-                poisson_ratio=material.poisson_ratio,
-                material=material.name,
-            )
-        )
-    return bodies
+    return [_body(scene, name) for name in names]
+
+
+def _body(scene: Scene, name: str) -> _Body:
+    spec = scene.shapes[name]
+    material = scene.materials[spec.material]
+    return _Body(
+        shape=name,
+        radius=min(e.shape.equal_volume_radius for e in spec.shape.elements),
+        mass=material.density * spec.shape.volume,
+        youngs_modulus=material.youngs_modulus,
+        poisson_ratio=material.poisson_ratio,
+        material=material.name,
+    )
+
+
+def _wall(scene: Scene, material_name: str) -> _Body:
+    """A rigid-body stand-in for a wall of this material: infinite mass and radius."""
+    material = scene.materials[material_name]
+    return _Body(f"a '{material_name}' wall", math.inf, math.inf, material.youngs_modulus,
+                 material.poisson_ratio, material_name)
+
+
+def _pair(a: _Body, b: _Body) -> tuple[float, float, float]:
+    """(m*, E*, R*) of a contact of a with b (physics.md, "Contact forces")."""
+    return (_harmonic(a.mass, b.mass),
+            effective_modulus(a.youngs_modulus, a.poisson_ratio, b.youngs_modulus, b.poisson_ratio),
+            _harmonic(a.radius, b.radius))
+
+
+def impact_speed_for_overlap(scene: Scene, shape: str, other: str, overlap_fraction: float,
+                             on_wall: bool = False) -> float:
+    """The speed of an undamped head-on Hertz impact of `shape` on `other` (a shape, or
+    with on_wall a wall material) whose deepest overlap is `overlap_fraction` x the
+    smaller equal-volume radius: delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5) for v."""
+    a = _body(scene, shape)
+    b = _wall(scene, other) if on_wall else _body(scene, other)
+    m_star, e_star, r_star = _pair(a, b)
+    overlap = overlap_fraction * min(a.radius, b.radius)
+    return math.sqrt(16.0 * e_star * math.sqrt(r_star) * overlap**2.5 / (15.0 * m_star))
 
 
 def _impact_speed(scene: Scene) -> tuple[float, float, float]:
@@ -165,22 +198,38 @@ def _impact_speed(scene: Scene) -> tuple[float, float, float]:
     return math.sqrt(2.0 * g * fall) + 2.0 * given_speed, fall, given_speed
 
 
-def _shortest_contact(scene: Scene, bodies: list[_Body], speed: float) -> tuple[float, str]:
-    """Shortest Hertz contact time over body-body and body-wall pairs, and which pair."""
-    if speed <= 0.0:
-        return math.inf, "nothing"
-    candidates = []
+def _contacts(scene: Scene, bodies: list[_Body], speed: float,
+              wall_speed: float | None = None) -> list[tuple[float, str, float, float]]:
+    """(Hertz contact time, which pair, its deepest overlap / the smaller equal-volume
+    radius, the impact speed) of every body-body pair at this impact speed and every
+    body-wall pair at wall_speed (default: the same)."""
+    wall_speed = speed if wall_speed is None else wall_speed
+    walls = [_wall(scene, name) for name in sorted({w.material for w in scene.all_walls()})]
+    found = []
     for i, a in enumerate(bodies):
-        for b in bodies[i:]:
-            modulus = effective_modulus(a.youngs_modulus, a.poisson_ratio, b.youngs_modulus, b.poisson_ratio)
-            time = hertz_contact_time(_harmonic(a.mass, b.mass), modulus, _harmonic(a.radius, b.radius), speed)
-            candidates.append((time, f"shapes '{a.shape}' and '{b.shape}'"))
-        for wall_material in {w.material for w in scene.all_walls()}:
-            wall = scene.materials[wall_material]
-            modulus = effective_modulus(a.youngs_modulus, a.poisson_ratio, wall.youngs_modulus, wall.poisson_ratio)
-            time = hertz_contact_time(a.mass, modulus, a.radius, speed)
-            candidates.append((time, f"shape '{a.shape}' on a '{wall_material}' wall"))
-    return min(candidates, key=lambda item: item[0])
+        others = [(b, f"shapes '{a.shape}' and '{b.shape}'", speed) for b in bodies[i:]]
+        others += [(w, f"shape '{a.shape}' on {w.shape}", wall_speed) for w in walls]
+        for b, what, v in others:
+            if v <= 0.0:
+                continue
+            m_star, e_star, r_star = _pair(a, b)
+            time = hertz_contact_time(m_star, e_star, r_star, v)
+            depth = hertz_max_overlap(m_star, e_star, r_star, v) / min(a.radius, b.radius)
+            found.append((time, what, depth, v))
+    return found
+
+
+def _impact_warning(scene: Scene, bodies: list[_Body], speed: float, wall_speed: float) -> str | None:
+    """A warning when the hardest expected impact (two bodies head-on at `speed`, one on
+    a wall at `wall_speed`) overlaps deeper than a run allows."""
+    deepest = max(_contacts(scene, bodies, speed, wall_speed), key=lambda c: c[2], default=None)
+    if deepest is None or not deepest[2] > normal.MAX_OVERLAP_FRACTION:
+        return None
+    _, what, depth, v = deepest
+    return (f"{scene.file}: materials: warning: an impact of {what} at {v:.3g} m/s overlaps by "
+            f"{depth:.2f} x the smaller equal-volume radius (Hertz), beyond the blow-up limit "
+            f"{normal.MAX_OVERLAP_FRACTION}, where the run stops: raise youngs_modulus or lower "
+            f"the speeds")
 
 
 def _norm(v) -> float:

@@ -25,6 +25,9 @@ HERTZ_CONTACT_TIME_FACTOR = 2.9433  # t_c = 2.9433 delta_max / v for Hertz (phys
 
 # The policy pardem runs with: no attraction, so e > exp(-pi beta / sqrt(1 - beta^2)).
 CLIP_NORMAL_FORCE = True
+# The deepest overlap, as a fraction of the smaller equal-volume radius, Hertz's law is
+# trusted with: a run stops at a deeper one (a blow-up, README "Blow-up detection").
+MAX_OVERLAP_FRACTION = 0.3
 
 
 @kernel(inline="always")
