@@ -99,8 +99,18 @@ def _stray_frame_name(path: Path) -> None:
         f.create_group("frames/latest")
 
 
+def _checkpoint(path: Path) -> None:
+    from pardem.io.checkpoint import write_checkpoint
+    from pardem.scene import parse_scene
+    from pardem.simulation import Simulation
+
+    write_checkpoint(path, Simulation(parse_scene(SCENE)))
+
+
 @pytest.mark.parametrize("make, message", [
     (None, "file not found"),
+    (_checkpoint, "a pardem checkpoint, not an output file: it restarts a run (pardem run "
+                  "SCENE.toml --restart FILE); its frames are in the output beside it"),
     (_foreign_hdf5, "not a pardem output file (no pardem_version attribute)"),
     (_not_hdf5, "not a pardem output file (not an HDF5 file)"),
     (_without_shape_names, "/shapes/names: missing"),

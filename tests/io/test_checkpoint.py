@@ -279,6 +279,26 @@ def test_a_restart_never_replaces_an_existing_output(tmp_path, capsys):
         assert output.frames == [20]
 
 
+def test_a_restart_whose_scene_gives_another_body_count_goes_on_with_a_warning(tmp_path, capsys):
+    """The bodies come from the checkpoint; a scene edited to insert more (or fewer)
+    does not change them, and the run says so instead of silently ignoring the edit."""
+    import pardem.simulation as simulation
+    from pardem.cli.console import Console
+
+    scene = parse_scene(BED.replace("steps = 3000", "steps = 12"))
+    sim = Simulation(scene)
+    sim.step(10)
+    write_checkpoint(tmp_path / "bed.restart.h5", sim)
+    held = scene.particle_count
+    edited = parse_scene(BED.replace("steps = 3000", "steps = 12").replace("count = 14", "count = 15"))
+    assert edited.particle_count == held + 1
+    resumed = simulation.run(edited, str(tmp_path / "more.h5"), str(tmp_path / "bed.restart.h5"),
+                             Console(verbosity=1, is_root=True))
+    assert resumed.step_index == 12 and resumed.bodies.n_owned == held
+    assert (f"bed.restart.h5: bodies: warning: the checkpoint holds {held} bodies, the scene's "
+            f"particles and inserts {held + 1}" in capsys.readouterr().err)
+
+
 def test_a_restart_at_the_scenes_end_runs_nothing_and_writes_no_output(tmp_path, capsys):
     import pardem.simulation as simulation
     from pardem.cli.console import Console

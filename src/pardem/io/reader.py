@@ -20,6 +20,7 @@ import h5py
 import numpy as np
 
 from pardem.errors import InputError
+from pardem.io.checkpoint import FORMAT as CHECKPOINT_FORMAT
 from pardem.io.frames import FRAME_COLUMNS, frame_group_name
 from pardem.io.paths import PARTIAL_SUFFIX, partial_path_for
 
@@ -62,6 +63,10 @@ class OutputFile:
     def _read_metadata(self) -> None:
         if "pardem_version" not in self._file.attrs:
             raise InputError(self.file_name, "", "not a pardem output file (no pardem_version attribute)")
+        if self._file.attrs.get("format") == CHECKPOINT_FORMAT:
+            raise InputError(self.file_name, "", "a pardem checkpoint, not an output file: it restarts "
+                             "a run (pardem run SCENE.toml --restart FILE); its frames are in the output "
+                             "beside it")
         self.attrs: dict[str, Any] = {name: self._attribute(self._file, name) for name in ROOT_ATTRIBUTES}
         names = self._dataset("/shapes/names")
         if names.ndim != 1 or names.dtype.kind not in "SO":
