@@ -34,10 +34,10 @@ open_top = true
 """
 
 
-def write_lattice(path: Path, frames: int = 1) -> Path:
+def write_lattice(path: Path, frames: int = 1, scene_text: str = LATTICE_SCENE) -> Path:
     """6 x 6 x 7 touching spheres (spacing 2 R) in a box whose walls touch them: the bulk
     region (2 d_eq margins) is [3R, 7R]^2 x [3R, 9R], whole lattice periods: pi / 6."""
-    scene = parse_scene(LATTICE_SCENE, file="lattice.toml")
+    scene = parse_scene(scene_text, file="lattice.toml")
     table = ShapeTable.from_shapes([spec.shape for spec in scene.shapes.values()])
     i, j, k = np.meshgrid(np.arange(6), np.arange(6), np.arange(7), indexing="ij")
     position = 2.0 * RADIUS * np.stack([i.ravel(), j.ravel(), k.ravel()], axis=1)
@@ -68,6 +68,23 @@ def test_analyze_reports_the_lattice_numbers(tmp_path, capsys):
     assert lines["coordination"].startswith("coordination  ")
     energy = 0.5 * 2500.0 * volume * 0.01 ** 2
     assert f"kinetic       {energy:.4g} J per particle" in out
+
+
+def test_without_a_container_or_gravity_analyze_reports_what_needs_neither(tmp_path, capsys):
+    """No box: no height, fractions or bulk region, but the same contacts and energy; no
+    gravity: the energy without its m g d_eq ratio."""
+    assert main(["analyze", str(write_lattice(tmp_path / "boxed.h5"))]) == 0
+    boxed = {line.split()[0]: line for line in capsys.readouterr().out.splitlines()}
+    free = LATTICE_SCENE.split("[container]")[0].replace("t_end = 0.01", "t_end = 0.01\ngravity = [0.0, 0.0, 0.0]")
+    assert main(["analyze", str(write_lattice(tmp_path / "free.h5", scene_text=free))]) == 0
+    out = capsys.readouterr().out
+    lines = {line.split()[0]: line for line in out.splitlines()}
+    assert lines["packing"].startswith("packing       none: the scene has no [container]")
+    assert not {"bed", "global", "free", "bulk"} & set(lines)
+    assert lines["coordination"] == boxed["coordination"].split(";")[0]  # no bulk without a box
+    energy = 0.5 * 2500.0 * 4.0 / 3.0 * math.pi * RADIUS ** 3 * 0.01 ** 2
+    assert lines["kinetic"] == (f"kinetic       {energy:.4g} J per particle (translational {energy:.4g} J, "
+                                f"rotational 0 J)")
 
 
 def test_analyze_takes_a_frame_index(tmp_path, capsys):

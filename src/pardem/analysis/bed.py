@@ -1,4 +1,5 @@
-"""Analysis of one frame of a bed in a box container (``pardem analyze``).
+"""Analysis of one frame of a bed in a box container (``pardem analyze``); without a
+container only the coordination and the kinetic energy, which need no box.
 
 Definitions (stated again in the command's output):
 
@@ -46,7 +47,8 @@ SURFACE_COLUMN_DIAMETERS = 2.0  # least column side of the free-surface grid, in
 
 @dataclass(frozen=True)
 class Bed:
-    """One frame of a bed: bodies (rows), their shapes, and the container box."""
+    """One frame of a bed: bodies (rows), their shapes, and the container box (None: the
+    scene has none)."""
 
     shapes: tuple  # shape objects by shape index
     mass: np.ndarray  # (S,) kg
@@ -83,9 +85,6 @@ def bed_from_output(output: OutputFile, step: int) -> Bed:
     if list(scene.shapes) != output.shape_names:
         raise InputError(output.file_name, "/shapes/names",
                          f"{output.shape_names} differ from the stored scene's shapes {list(scene.shapes)}")
-    if scene.container is None:
-        raise InputError(output.file_name, "/@scene",
-                         "the scene has no [container]: the analysis needs a box container")
     rows = output.frame(step)
     properties = [output.shapes[name] for name in output.shape_names]
     for name, shape in zip(output.shape_names, properties):
@@ -100,7 +99,7 @@ def bed_from_output(output: OutputFile, step: int) -> Bed:
         orientation=rows["orientation"],
         velocity=rows["velocity"],
         angular_velocity=rows["angular_velocity"],
-        container=Box(scene.container.lo, scene.container.hi),
+        container=Box(scene.container.lo, scene.container.hi) if scene.container else None,
         gravity=float(np.linalg.norm(scene.simulation.gravity)),
         newton_tolerance=scene.contact.newton_tolerance,
         newton_max_iterations=scene.contact.newton_max_iterations,
@@ -209,7 +208,7 @@ def relative_kinetic_history(path) -> tuple[np.ndarray, np.ndarray]:
 class BedAnalysis:
     count: int
     equal_diameter: float  # d_eq, mean [m]
-    bed_height: float  # h above the floor [m]
+    bed_height: float  # h above the floor [m]; nan without a container, as the next two
     global_fraction: float
     surface: float  # z_s [m]
     surface_columns: tuple[int, int]
@@ -224,7 +223,7 @@ class BedAnalysis:
     bulk_coordination: float  # nan without such bodies
     kinetic_translational: float  # per body [J]
     kinetic_rotational: float  # per body [J]
-    kinetic_scale: float  # m g d_eq of the mean body [J]
+    kinetic_scale: float  # m g d_eq of the mean body [J]; 0 without gravity
 
     @property
     def kinetic_per_body(self) -> float:
@@ -238,15 +237,19 @@ def analyze_bed(bed: Bed, margin_diameters: float = DEFAULT_MARGIN_DIAMETERS,
         raise ValueError("the frame holds no bodies")
     radius = bed.equal_radius()
     diameter = 2.0 * float(np.mean(radius))
-    volume = bed.body_volume()
-    floor = float(bed.container.lo[2])
-    height = bed_height(bed.position[:, 2], radius, floor)
-    surface, columns = free_surface_height(bed)
-    region = bulk_region(bed, surface, margin_diameters)
-    inside = volume_in_region(bed.shapes, bed.shape_index, bed.position, bed.orientation, region,
-                              resolution=resolution) if region is not None else None
     pairs = contact_pairs(bed)
     per_body = contacts_per_body(bed, pairs)
+    height = global_fraction = surface = math.nan
+    columns, region, inside = (0, 0), None, None
+    if bed.container is not None:
+        volume = bed.body_volume()
+        floor = float(bed.container.lo[2])
+        height = bed_height(bed.position[:, 2], radius, floor)
+        global_fraction = global_packing_fraction(volume, bed.position[:, 2], radius, floor, bed.floor_area)
+        surface, columns = free_surface_height(bed)
+        region = bulk_region(bed, surface, margin_diameters)
+        inside = volume_in_region(bed.shapes, bed.shape_index, bed.position, bed.orientation, region,
+                                  resolution=resolution) if region is not None else None
     if region is not None:
         centred = np.all((bed.position >= region.lo) & (bed.position <= region.hi), axis=1)
     else:
@@ -256,7 +259,7 @@ def analyze_bed(bed: Bed, margin_diameters: float = DEFAULT_MARGIN_DIAMETERS,
         count=bed.count,
         equal_diameter=diameter,
         bed_height=height,
-        global_fraction=global_packing_fraction(volume, bed.position[:, 2], radius, floor, bed.floor_area),
+        global_fraction=global_fraction,
         surface=surface,
         surface_columns=columns,
         margin=margin_diameters * diameter,

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 
-from pardem.analysis.bed import analyze_bed, bed_from_output
+from pardem.analysis.bed import BedAnalysis, analyze_bed, bed_from_output
 from pardem.cli.console import Console
 from pardem.errors import InputError
 from pardem.io.reader import OutputFile, open_output
@@ -40,6 +40,31 @@ def analyze_command(args: argparse.Namespace, console: Console) -> int:
         f"file          {args.file}",
         f"frame         {position} of {total} (step {step}, t = {time:.6g} s), {result.count} particles, "
         f"d_eq {result.equal_diameter * mm:.4g} mm (mean equal-volume diameter)",
+    ]
+    if bed.container is None:
+        lines.append("packing       none: the scene has no [container], and the bed height, the "
+                     "packing fractions and the bulk region are measured in its box")
+    else:
+        lines += _packing_lines(result)
+    relative = (f"{result.kinetic_per_body / result.kinetic_scale:.3g} m g d_eq; "
+                if result.kinetic_scale > 0.0 else "")  # no gravity: no m g d_eq
+    bulk = (f"; bulk {result.bulk_coordination:.3f} over {result.bulk_bodies} particles centred in the region"
+            if result.bulk_bodies else "")
+    lines += [
+        f"coordination  {result.coordination:.3f} contacts per particle ({result.contacts} particle-particle "
+        f"contacts){bulk}",
+        f"kinetic       {result.kinetic_per_body:.4g} J per particle ({relative}translational "
+        f"{result.kinetic_translational:.4g} J, rotational {result.kinetic_rotational:.4g} J)",
+    ]
+    for line in lines:
+        console.info(line)
+    return 0
+
+
+def _packing_lines(result: BedAnalysis) -> list[str]:
+    """The report's lines on the bed in its box: height, fractions, bulk region."""
+    mm = 1e3
+    lines = [
         f"bed height    h = {result.bed_height * mm:.4g} mm (highest body top above the floor; "
         "top = centre of mass + equal-volume radius)",
         f"global        packing fraction {result.global_fraction:.4f} (particle volume / floor area x h)",
@@ -47,27 +72,14 @@ def analyze_command(args: argparse.Namespace, console: Console) -> int:
         f"{result.surface_columns[1]} floor columns of the highest body top)",
     ]
     if result.region is None:
-        lines.append(f"bulk          no bulk region: the bed is too small for a margin of {result.margin * mm:.4g} mm "
-                     "(2 d_eq) from the walls, the floor and the free surface")
-    else:
-        lo, hi = result.region.lo * mm, result.region.hi * mm
-        extent = " x ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(lo, hi))
-        inside = result.region_volume
-        lines += [
-            f"bulk region   {extent} mm (margin {result.margin * mm:.4g} mm = 2 d_eq from the walls, "
-            "the floor and the free surface)",
-            f"bulk          packing fraction {result.bulk_fraction:.4f} +- {result.bulk_fraction_error:.1g} "
-            f"({inside.inside} bodies inside, {inside.cut} cut by the region's faces and integrated)",
-        ]
-    bulk = (f"; bulk {result.bulk_coordination:.3f} over {result.bulk_bodies} particles centred in the region"
-            if result.bulk_bodies else "")
-    lines += [
-        f"coordination  {result.coordination:.3f} contacts per particle ({result.contacts} particle-particle "
-        f"contacts){bulk}",
-        f"kinetic       {result.kinetic_per_body:.4g} J per particle ({result.kinetic_per_body / result.kinetic_scale:.3g}"
-        f" m g d_eq; translational {result.kinetic_translational:.4g} J, rotational "
-        f"{result.kinetic_rotational:.4g} J)",
+        return lines + [f"bulk          no bulk region: the bed is too small for a margin of "
+                        f"{result.margin * mm:.4g} mm (2 d_eq) from the walls, the floor and the free surface"]
+    lo, hi = result.region.lo * mm, result.region.hi * mm
+    extent = " x ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(lo, hi))
+    inside = result.region_volume
+    return lines + [
+        f"bulk region   {extent} mm (margin {result.margin * mm:.4g} mm = 2 d_eq from the walls, "
+        "the floor and the free surface)",
+        f"bulk          packing fraction {result.bulk_fraction:.4f} +- {result.bulk_fraction_error:.1g} "
+        f"({inside.inside} bodies inside, {inside.cut} cut by the region's faces and integrated)",
     ]
-    for line in lines:
-        console.info(line)
-    return 0
