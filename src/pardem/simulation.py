@@ -24,6 +24,7 @@ from pardem.compile_ahead import (SOLVER_JOB, STEP_JOB, Helper, argument_types,
                                   never_compiled)
 from pardem.contact.broad import element_pair_keys, expand_element_pairs, find_body_pairs
 from pardem.contact.history import ContactHistory, TOUCHING
+from pardem.contact.initial import initial_overlap_error
 from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
                                    solve_element_pair_on, solver_entry_signature, solver_paths)
 from pardem.contact.obb import NO_AXIS, rounded_separating_axis
@@ -831,12 +832,7 @@ class Simulation:
         other = (f"particle {first}" if second >= 0 else
                  f"the wall through {list(self.walls[wall].point)} with normal "
                  f"{list(self.walls[wall].normal)}")
-        explicit = len(self.scene.particles)
-        key = f"particles[{moved}].position" if moved < explicit else "insert"
-        raise InputError(self.scene.file, key,
-                         f"overlaps {other} by {deepest:.2f} x the smaller equal-volume radius "
-                         f"at the start (more than the blow-up limit {MAX_OVERLAP_FRACTION}); "
-                         f"move them apart")
+        raise initial_overlap_error(self.scene, moved, other, deepest, MAX_OVERLAP_FRACTION)
 
     def _agree(self, wish: bool, others_rebuild: bool, others_overlap: float) -> bool:
         """After the ghost refresh, whose header carried every rank's wish to rebuild and

@@ -47,6 +47,7 @@ def check_command(args: argparse.Namespace, console: Console) -> int:
     explicit = len(scene.particles)
     console.info(f"particles          {scene.particle_count} ({explicit} explicit, "
                  f"{scene.particle_count - explicit} inserted)")
+    _check_initial_overlaps(scene)
     if scene.particle_count == 0:  # a library of shapes checks, but does not run
         console.warn(f"{scene.file}: particles: warning: none given, so `pardem run` refuses "
                      f"this scene (give [[particles]] or [[insert]])")
@@ -86,6 +87,19 @@ def compile_kernels(scene: Scene, console: Console) -> None:
     started = time.perf_counter()
     Simulation(scene, notify=console.info).step(1)
     console.info(f"kernels compiled and cached in {time.perf_counter() - started:.1f} s")
+
+
+def _check_initial_overlaps(scene: Scene) -> None:
+    """Refuse explicit particles that overlap each other beyond the blow-up limit, as
+    a run's set-up does (walls: the scene's own check)."""
+    if len(scene.particles) < 2:
+        return
+    from pardem.contact.initial import deepest_initial_overlap, initial_overlap_error
+    from pardem.forces.normal import MAX_OVERLAP_FRACTION
+
+    ratio, first, second = deepest_initial_overlap(scene, MAX_OVERLAP_FRACTION)
+    if second >= 0:
+        raise initial_overlap_error(scene, second, f"particle {first}", ratio, MAX_OVERLAP_FRACTION)
 
 
 def _check_ranks(scene: Scene, console: Console) -> None:
