@@ -136,7 +136,20 @@ def test_an_impact_too_hard_for_the_material_is_warned_of_and_its_speed_inverts_
     head_on = impact_speed_for_overlap(scene, "ball", "ball", 0.3)
     assert hertz_max_overlap(mass / 2, e_star, radius / 2, head_on) == pytest.approx(0.3 * radius, rel=1e-12)
     assert choose_time_step(scene).impact_warning is None
-    # one ball (2 x 20 m/s head-on is the estimate for two bodies: past 19.5 m/s)
+    # one ball at 20 m/s can only meet a wall: past 16.4 m/s
     warning = choose_time_step(parse_scene(IMPACT.format(v=20.0))).impact_warning
-    assert warning is not None and "shapes 'ball' and 'ball' at 40 m/s" in warning
+    assert warning is not None and "shape 'ball' on a 'default' wall at 20 m/s" in warning
     assert "raise youngs_modulus" in warning
+    assert choose_time_step(parse_scene(IMPACT.format(v=15.0))).impact_warning is None
+    # two at 15 m/s: 2 x 15 m/s head-on is the estimate for two bodies, past 19.5 m/s
+    second = "[[particles]]\nshape = \"ball\"\nposition = [0.05, 0.01, 0.01]\n"
+    warning = choose_time_step(parse_scene(IMPACT.format(v=15.0) + second)).impact_warning
+    assert warning is not None and "shapes 'ball' and 'ball' at 30 m/s" in warning
+
+
+def test_a_shape_with_one_body_is_not_sized_for_meeting_itself():
+    one = choose_time_step(parse_scene(IMPACT.format(v=1.0)))
+    assert "shape 'ball' on a 'default' wall" in one.reason
+    second = "[[particles]]\nshape = \"ball\"\nposition = [0.05, 0.01, 0.01]\n"
+    two = choose_time_step(parse_scene(IMPACT.format(v=1.0) + second))
+    assert "shapes 'ball' and 'ball'" in two.reason and two.dt < one.dt

@@ -206,8 +206,11 @@ def _contacts(scene: Scene, bodies: list[_Body], speed: float,
     wall_speed = speed if wall_speed is None else wall_speed
     walls = [_wall(scene, name) for name in sorted({w.material for w in scene.all_walls()})]
     found = []
+    counts = _body_counts(scene)
     for i, a in enumerate(bodies):
-        others = [(b, f"shapes '{a.shape}' and '{b.shape}'", speed) for b in bodies[i:]]
+        # a shape meets itself only where the scene has two bodies of it (or none at all)
+        others = [(b, f"shapes '{a.shape}' and '{b.shape}'", speed) for b in bodies[i:]
+                  if b is not a or counts.get(a.shape, 0) != 1]
         others += [(w, f"shape '{a.shape}' on {w.shape}", wall_speed) for w in walls]
         for b, what, v in others:
             if v <= 0.0:
@@ -217,6 +220,15 @@ def _contacts(scene: Scene, bodies: list[_Body], speed: float,
             depth = hertz_max_overlap(m_star, e_star, r_star, v) / min(a.radius, b.radius)
             found.append((time, what, depth, v))
     return found
+
+
+def _body_counts(scene: Scene) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for particle in scene.particles:
+        counts[particle.shape] = counts.get(particle.shape, 0) + 1
+    for insertion in scene.insertions:
+        counts[insertion.shape] = counts.get(insertion.shape, 0) + insertion.count
+    return counts
 
 
 def _impact_warning(scene: Scene, bodies: list[_Body], speed: float, wall_speed: float) -> str | None:
