@@ -225,7 +225,7 @@ def run_bed(scene_path: Path, seed: int, overrides: Overrides, criterion: RestCr
     reuse: take a finished run recorded in `work` (its <bed>-seed<seed>.json) instead of
     running it again."""
     from pardem.analysis.bed import analyze_bed, bed_from_output, relative_kinetic_history
-    from pardem.io.checkpoint import checkpoint_path_for
+    from pardem.io.paths import checkpoint_path_for
     from pardem.io.reader import open_output
 
     bed = scene_path.stem
