@@ -12,6 +12,7 @@ import pytest
 from pardem.cli import main
 from pardem import simulation
 from pardem.cli.console import Console
+from pardem.scene import parse_scene
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_SCENE = REPO / "src" / "pardem" / "data" / "default.toml"
@@ -178,6 +179,15 @@ def test_check_counts_the_frames_a_run_writes(tmp_path, capsys):
     assert "(4 frames to" in capsys.readouterr().out
     assert main(["check", _write(tmp_path, text.replace("0.01", "1e-6"))]) == 0
     assert "(251 frames to" in capsys.readouterr().out
+
+
+def test_check_counts_the_steps_a_run_takes(tmp_path, capsys):
+    # 0.1 / 1e-5 is 10000.000000000002 in floating point: the run takes 10000 steps
+    text = SPHERE.replace("t_end = 0.1", "t_end = 0.1\ndt = 1e-5\noutput_every = 0.01")
+    assert main(["check", _write(tmp_path, text)]) == 0
+    out = capsys.readouterr().out
+    assert "steps              10000\n" in out and "(11 frames to" in out
+    assert parse_scene(text).simulation.step_count(1e-5) == 10000
 
 
 def test_check_tells_how_many_ranks_the_scene_takes(tmp_path, capsys):

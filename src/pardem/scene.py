@@ -93,6 +93,13 @@ class SimulationSettings:
     stop_at_rest: float = STOP_AT_REST_DEFAULT
     rest_hold: float = REST_HOLD_DEFAULT
 
+    def step_count(self, dt: float) -> int:
+        """The run's steps: `steps`, or t_end in steps of dt (rounded up, but not past a
+        whole number of steps that t_end / dt misses by roundoff)."""
+        if self.steps is not None:
+            return int(self.steps)
+        return int(math.ceil(self.t_end / dt - 1e-9))
+
     def steps_between_frames(self, dt: float) -> int:
         """output_every in steps of dt (at least one)."""
         return max(1, int(round(self.output_every / dt)))

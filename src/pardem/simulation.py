@@ -920,13 +920,6 @@ class Simulation:
 # ---------------------------------------------------------------------- pardem run
 
 
-def total_steps(scene: Scene, dt: float) -> int:
-    settings = scene.simulation
-    if settings.steps is not None:
-        return int(settings.steps)
-    return int(math.ceil(settings.t_end / dt - 1e-9))
-
-
 def run(scene: Scene, out: str, restart: str | None = None, console=None,
         stops: StopRequests | None = None) -> Simulation:
     """`pardem run`: simulate the scene to its end on every rank of COMM_WORLD, writing
@@ -956,7 +949,7 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
             f"(t = {sim.time:.6g} s)")
     else:
         sim = Simulation(scene, comm=comm, notify=say)
-    steps = total_steps(scene, sim.dt)
+    steps = scene.simulation.step_count(sim.dt)
     first_step = sim.step_index
     if restart is not None and first_step >= steps:
         say(f"pardem: the checkpoint is at step {first_step}, the scene's end is step "

@@ -56,7 +56,7 @@ def check_command(args: argparse.Namespace, console: Console) -> int:
     console.info(f"time step          {choice.dt:.4g} s ({choice.reason})")
     if math.isfinite(choice.contact_time):
         console.info(f"contact time       {choice.contact_time:.4g} s at {choice.impact_speed:.3g} m/s impact")
-    steps = scene.simulation.steps or math.ceil(scene.simulation.t_end / choice.dt)
+    steps = scene.simulation.step_count(choice.dt)
     console.info(f"steps              {steps}")
     _check_ranks(scene, console)
     for warning in (choice.warning, choice.impact_warning):
