@@ -16,7 +16,18 @@
 # resubmit with --restart JOB_DIR/SCENE.restart.h5 --out JOB_DIR/SCENE-2.h5
 #SBATCH --signal=USR1@120
 set -euo pipefail
-here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+# sbatch runs a copy of this script from Slurm's spool folder, where its own path leads
+# nowhere: the checkout is PARDEM_HOME if set, else where the script sbatch was given
+# lies (scontrol's Command), else this file's folder (a local or dry run).
+if [ -n "${PARDEM_HOME:-}" ]; then
+  here=$PARDEM_HOME/slurm
+elif submitted=$(scontrol show job "${SLURM_JOB_ID:-none}" 2>/dev/null | grep -o 'Command=[^ ]*') \
+    && [ -f "${submitted#Command=}" ]; then
+  here=$(cd "$(dirname "${submitted#Command=}")" && pwd)
+else
+  here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+fi
+[ -f "$here/pardem-env.sh" ] || { echo "pardem: $here/pardem-env.sh: file not found; set PARDEM_HOME to the pardem checkout" >&2; exit 2; }
 source "$here/pardem-env.sh"
 scene=${1:?usage: pardem-multinode.sbatch SCENE.toml [pardem run options]}
 shift

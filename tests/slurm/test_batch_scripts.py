@@ -63,3 +63,32 @@ def test_missing_scene_exits_2(tmp_path):
                             env=env, timeout=60)
     assert result.returncode == 2
     assert "nothere.toml: file not found" in result.stderr
+
+
+@pytest.mark.parametrize("script", ["pardem-node.sbatch", "pardem-multinode.sbatch"])
+def test_a_copy_in_slurms_spool_folder_finds_the_checkout(tmp_path, script):
+    """sbatch runs a copy from its spool folder: the script finds pardem-env.sh from
+    PARDEM_HOME, else from scontrol's Command (a stand-in scontrol here), and says what
+    to set when it can do neither. A missing scene after that proves the env was read."""
+    spool = tmp_path / "spool" / "job42"
+    spool.mkdir(parents=True)
+    copy = spool / "slurm_script"
+    copy.write_text((REPO / "slurm" / script).read_text())
+    fake_bin = tmp_path / "bin"
+    fake_bin.mkdir()
+    scontrol = fake_bin / "scontrol"
+    scontrol.write_text(f"#!/bin/sh\necho 'JobId=42 JobName=pardem'\n"
+                        f"echo '   Command={REPO / 'slurm' / script} tiny.toml'\n")
+    scontrol.chmod(0o755)
+    base = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_", "SLURM_", "PARDEM_"))}
+    base.update(PARDEM_DRY_RUN="1", PARDEM_JOB_DIR=str(tmp_path / "job"))
+    cases = [
+        (dict(base, PARDEM_HOME=str(REPO)), 2, "nothere.toml: file not found"),
+        (dict(base, SLURM_JOB_ID="42", PATH=f"{fake_bin}:{base['PATH']}"), 2, "nothere.toml: file not found"),
+        (dict(base), 2, "pardem-env.sh: file not found; set PARDEM_HOME to the pardem checkout"),
+    ]
+    for env, code, message in cases:
+        result = subprocess.run(["bash", str(copy), str(tmp_path / "nothere.toml")],
+                                capture_output=True, text=True, env=env, timeout=60)
+        assert result.returncode == code, result.stderr
+        assert message in result.stderr
