@@ -936,6 +936,7 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
 
     comm = MPI.COMM_WORLD
     say = console.info if console is not None else (lambda line: None)
+    detail = console.detail if console is not None else (lambda line: None)
     started = time.perf_counter()
     if restart is not None:
         checkpoint = read_checkpoint(restart)
@@ -1019,7 +1020,7 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
                 continue  # a stop only to look at the signals
             if balance_every and sim.step_index % balance_every == 0:
                 before = sim.balance()
-                say(f"pardem: step {sim.step_index}: balanced slabs "
+                detail(f"pardem: step {sim.step_index}: balanced slabs "
                     f"{np.array2string(sim.domain.slab_bounds, precision=4)}; imbalance "
                     f"before {before:.2f}")
             contacts = sim.contact_count()
