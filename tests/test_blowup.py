@@ -141,3 +141,42 @@ def test_the_message_tells_a_too_soft_material_from_a_too_large_step():
         speed = _speed_in(str(stopped.value))
         assert speed == pytest.approx(expected, abs=0.05)  # printed to 3 digits
         assert (2.0 * v > speed) == faster
+
+
+OBLIQUE = """
+[simulation]
+dt = 5e-7
+steps = 1
+gravity = [0.0, 0.0, 0.0]
+[[interactions]]
+materials = ["default", "default"]
+restitution = 1.0
+friction = 0.3
+damping_tangential = 0.0
+[shapes.ball]
+kind = "superquadric"
+semi_axes = [0.0025, 0.0025, 0.0025]
+blockiness = [2.0, 2.0]
+[[particles]]
+shape = "ball"
+position = [0.0, 0.0, 0.002501]
+velocity = [0.4472, 0.0, -0.8944]
+[[walls]]
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+"""
+
+
+def test_a_tangential_spring_releasing_its_energy_is_not_energy_gained():
+    """An elastic oblique impact (tan(theta) = 0.5, sticking then slipping) that starts
+    at the set-up: the tangential spring stores energy and gives it back. The energy
+    check's reference is the set-up's energy, when no spring holds any (taken at the
+    first check, step 100, mid-impact, the release read as a 7 % gain and stopped the run)."""
+    sim = Simulation(parse_scene(OBLIQUE))
+    start = sim._reference_energy
+    assert start == pytest.approx(0.5 * sim.bodies.mass[0] * (0.4472**2 + 0.8944**2), rel=1e-12)
+    while not (sim.bodies.position[0, 2] > 0.002502 and sim.bodies.velocity[0, 2] > 0.0):
+        sim.step(100)  # a health check every call
+    kinetic = sim.bodies.kinetic_energy()
+    assert kinetic < start  # friction took some; nothing was gained
+    assert kinetic > 0.9 * start

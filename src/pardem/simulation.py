@@ -232,6 +232,9 @@ class Simulation:
         if helper:
             helper.close()  # the step kernel is cached
         self._compute_forces()
+        # the energy check's reference: now, before any tangential spring holds energy
+        # (taken at a later check, a loaded spring's release would read as energy gained)
+        self._peak_kinetic, self._reference_energy = self._energies()
 
     @classmethod
     def from_checkpoint(cls, scene: Scene, checkpoint: Checkpoint, comm=None,
@@ -758,6 +761,17 @@ class Simulation:
         return float(np.sum(self.domain.sum(np.array([kinetic, potential,
                                                       self.stats.elastic_energy]))))
 
+    def _energies(self) -> tuple[float, float]:
+        """(kinetic, mechanical) energy of all ranks: kinetic + gravity + the normal
+        springs' elastic energy of the last evaluation. The tangential springs' is left
+        out: it is never negative, so the mechanical energy of a passive system never
+        exceeds its value at a moment when they hold none (the reference, taken at the
+        set-up, where every spring is fresh). Collective."""
+        kinetic_local, potential_local = self._local_energies()
+        kinetic, potential, elastic = self.domain.sum(
+            np.array([kinetic_local, potential_local, self.stats.elastic_energy]))
+        return float(kinetic), float(kinetic + potential + elastic)
+
     def _local_energies(self) -> tuple[float, float]:
         b = self.bodies
         b.refresh_angular_velocity()
@@ -779,12 +793,9 @@ class Simulation:
             bad = self.domain.gather_ids(b.id[:n][~finite][:10])[:10]
             raise RunError(f"blow-up at step {self.step_index} (t = {self.time:.6g} s): "
                            f"non-finite position or velocity of particle id(s) {bad}")
-        kinetic_local, potential_local = self._local_energies()
-        kinetic, potential, elastic = self.domain.sum(
-            np.array([kinetic_local, potential_local, self.stats.elastic_energy]))
+        kinetic, energy = self._energies()
         self._peak_kinetic = max(self._peak_kinetic, kinetic)
-        energy = kinetic + potential + elastic
-        if self._reference_energy is None:
+        if self._reference_energy is None:  # a checkpoint from before the set-up's reference
             self._reference_energy = energy
             return
         gained = energy - self._reference_energy
