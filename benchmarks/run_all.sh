@@ -51,6 +51,7 @@ run narrow "$py" bench_narrow.py "${narrow[@]}"
 run stress "$py" stress_narrow.py "${stress[@]}"
 run broad "$py" bench_broad.py
 run timestep "$py" bench_timestep.py
+run oblique "$py" bench_oblique.py
 run settled "$py" bench_settled.py "$pour"
 run settled-phases "$py" bench_settled.py "$pour" --phases
 run specialise "$py" bench_specialise.py "$pour"
