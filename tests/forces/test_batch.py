@@ -7,10 +7,8 @@ import pytest
 from numba import njit
 
 from pardem.forces import batch
-from pardem.contact.history import N_FLOAT, SLIP, TANGENTIAL
 from pardem.forces.batch import (BATCH, Q_FN, Q_FN_ELASTIC, Q_FX, Q_FY, Q_FZ, Q_HX, Q_HY,
-                                 Q_HZ, Q_PX, Q_PY, Q_PZ, QUEUE_ROWS, evaluate_queue,
-                                 queue_contact)
+                                 Q_HZ, QUEUE_ROWS, evaluate_queue, queue_contact)
 from pardem.forces.pair import (effective_parameters, interaction_parameters,
                                 pair_force_friction, pair_force_normal)
 
@@ -26,15 +24,11 @@ def _contacts(count, seed):
         x_i = rng.normal(scale=1e-3, size=3)
         x_j = x_i + 5e-3 * normal
         point = x_i + 2.5e-3 * normal + rng.normal(scale=1e-5, size=3)
-        history = np.zeros(N_FLOAT)  # a row of the history: the spring and the last slip
-        history[TANGENTIAL] = rng.normal(scale=10.0 ** rng.uniform(-9, -5), size=3)
-        history[SLIP] = rng.normal(scale=0.1, size=3)
+        history = rng.normal(scale=10.0 ** rng.uniform(-9, -5), size=3)
         if c % 7 == 0:
             history[:] = 0.0  # a new contact
         elif c % 11 == 0:
-            history[TANGENTIAL] = 3e-7 * normal  # no tangent direction
-        elif c % 5 == 0:
-            history[SLIP] = 0.0  # its first step
+            history = 3e-7 * normal  # no tangent direction
         contacts.append(dict(
             overlap=10.0 ** rng.uniform(-8, -4.5), normal=normal, point=point, x_i=x_i,
             v_i=rng.normal(scale=0.1, size=3), w_i=rng.normal(scale=10.0, size=3), x_j=x_j,
@@ -72,9 +66,7 @@ def test_a_batch_is_the_one_contact_kernel_bit_for_bit(with_tangential, one_at_a
         np.testing.assert_array_equal(
             [queue[row * BATCH + column] for row in (Q_FX, Q_FY, Q_FZ)], -force_i)
         np.testing.assert_array_equal(
-            [queue[row * BATCH + column] for row in (Q_HX, Q_HY, Q_HZ)], history[TANGENTIAL])
-        np.testing.assert_array_equal(
-            [queue[row * BATCH + column] for row in (Q_PX, Q_PY, Q_PZ)], history[SLIP])
+            [queue[row * BATCH + column] for row in (Q_HX, Q_HY, Q_HZ)], history)
     # the columns past n are untouched
     assert queue[Q_FN * BATCH + n] == 0.0
 

@@ -36,7 +36,7 @@ def test_skipping_separated_pairs_does_not_change_the_trajectory():
         sim.step(4000)
         runs.append((sim.bodies.position.copy(), sim.stats.contacts, sim.stats.wall_contacts))
     (with_skip, contacts, walls), (without, contacts_ref, walls_ref) = runs
-    assert contacts_ref > 10 and walls_ref >= 3  # the bed is in contact, not free fall
+    assert contacts_ref > 10 and walls_ref >= 5  # the bed is in contact, not free fall
     assert (contacts, walls) == (contacts_ref, walls_ref)
     # only the warm starts of skipped pairs differ, by round-off; later the bed's chaos
     # amplifies such differences (1e-17 m at 2,500 steps, 3e-15 m at 4,000, 5e-10 m at

@@ -366,41 +366,35 @@ def test_shape_volumes_match_within_roundoff_not_bit_for_bit(tmp_path):
         Simulation.from_checkpoint(scene, read_checkpoint(path))
 
 
-@pytest.mark.parametrize("version, floats", [(1, 8), (2, 12)])
-def test_an_older_checkpoint_restarts_with_its_missing_history_columns_zero(tmp_path, version,
-                                                                           floats):
-    """Checkpoints before the warm-start rates (format version 1: 8 history float
-    columns) and before the springs' slip velocity (version 2: 12) still restart, the
-    missing columns zero: every warm start without a rate (the first step solves from
-    the stored points, as version 1 did), and every spring's next increment that of a
-    new contact (history.SLIP). The continuation then departs from the uninterrupted
-    run by that one step's springs only: 3.7e-10 m after 10 steps, which the bed's chaos
-    then amplifies as it would any perturbation."""
+def test_a_version_1_checkpoint_restarts_without_warm_start_rates(tmp_path):
+    """Checkpoints before the warm-start rates (format version 1) had 8 history float
+    columns: they still restart, the rate columns zero and every warm start without a
+    rate (the first step solves from the stored points, as version 1 did)."""
     scene = parse_scene(BED)
     sim = Simulation(scene)
     sim.step(FIRST_LEG)
     path = tmp_path / "bed.restart.h5"
     write_checkpoint(path, sim)
     with h5py.File(path, "r+") as file:
-        file.attrs["format_version"] = np.int64(version)
+        file.attrs["format_version"] = np.int64(1)
         for group in ("pair_history", "wall_history"):
-            stored = file[f"{group}/floats"][...]
+            floats = file[f"{group}/floats"][...]
             del file[f"{group}/floats"]
-            file[f"{group}/floats"] = stored[:, :floats]
-            if version == 1:
-                ints = file[f"{group}/ints"][...]
-                ints[:, 1] = np.minimum(ints[:, 1], 1)  # version 1: 0 or 1 (a converged point)
-                del file[f"{group}/ints"]
-                file[f"{group}/ints"] = ints
+            file[f"{group}/floats"] = floats[:, :8]
+            ints = file[f"{group}/ints"][...]
+            ints[:, 1] = np.minimum(ints[:, 1], 1)  # version 1: 0 or 1 (a converged point)
+            del file[f"{group}/ints"]
+            file[f"{group}/ints"] = ints
     old = read_checkpoint(path)
     current = sim.pair_history
     np.testing.assert_array_equal(old.pair_history.keys, current.keys)
-    np.testing.assert_array_equal(old.pair_history.floats[:, :floats], current.floats[:, :floats])
-    assert np.all(old.pair_history.floats[:, floats:] == 0.0)
-    assert np.any(current.floats[:, floats:] != 0.0)  # the current format keeps them
+    np.testing.assert_array_equal(old.pair_history.floats[:, :8], current.floats[:, :8])
+    assert np.all(old.pair_history.floats[:, 8:] == 0.0)
+    assert np.any(current.floats[:, 8:] != 0.0)  # the current format keeps the rates
     restarted = Simulation.from_checkpoint(scene, old)
-    restarted.step(10)
-    sim.step(10)
+    restarted.step(SECOND_LEG)
+    sim.step(SECOND_LEG)
     assert restarted.contact_count() == sim.contact_count()
+    # the same trajectory to the Newton tolerance (warm starts differ, solutions do not)
     mine, reference = _by_id(restarted), _by_id(sim)
-    np.testing.assert_allclose(mine["position"], reference["position"], rtol=0, atol=2e-7 * 0.005)
+    np.testing.assert_allclose(mine["position"], reference["position"], rtol=0, atol=1e-9 * 0.005)

@@ -32,7 +32,7 @@ SEED_TILT_DEG = 1e-12
 ])
 def test_flat_drop_comes_to_rest(semi_axes, blockiness, rolling_friction=0.0):
     # 0.1 s: the n = 4 cube still rocks at 0.06 s (K/(m g c) = 1.7e-9, 1e-3 degrees) since
-    # the tangential spring integrates to second order (forces.pair.spring_velocity), with
+    # the tangential spring integrates to second order (forces.pair.spring_step), with
     # less numerical damping than the first-order one it replaced; at rest by 0.1 s
     r = drop(semi_axes, blockiness, drop_gap=3e-4, tilt_deg=SEED_TILT_DEG, t_end=0.1,
              rolling_friction=rolling_friction)

@@ -16,9 +16,6 @@ Float columns (P, N_FLOAT):
                       stays positive the pair is skipped (forces.sweep)
     8-10 MIDWAY_RATE  the MIDWAY change of the last step, 11 LAMBDA_RATE LAMBDA's:
                       the next warm start extrapolates by them (WARM_WITH_RATE)
-    12-14 SLIP        the last step's tangential velocity of j relative to i at the
-                      contact (world frame; zero before a contact's first step): the
-                      spring grows by the mean of it and this step's (trapezoid)
 Int columns (P, N_INT):
     0    AXIS         cached OBB separating axis (obb.NO_AXIS = -1: none)
     1    WARM_VALID   0: no warm start; WARM_POINT: MIDWAY and LAMBDA hold a converged
@@ -44,8 +41,7 @@ LAMBDA = 6
 GAP = 7
 MIDWAY_RATE = slice(8, 11)
 LAMBDA_RATE = 11
-SLIP = slice(12, 15)
-N_FLOAT = 15
+N_FLOAT = 12
 
 AXIS = 0
 WARM_VALID = 1

@@ -18,7 +18,7 @@ from pardem.forces.pair import (INT_C_N, INT_C_T, INT_MU_R, INT_MU_S, INT_SLIP_R
                                 contact_law, contact_torques, relative_velocity)
 from pardem.jit import kernel
 
-# Contacts per batch: the queue's QUEUE_ROWS (32) rows of BATCH float64, 16 KB, stay in
+# Contacts per batch: the queue's QUEUE_ROWS (29) rows of BATCH float64, 15 KB, stay in
 # the 32 KB L1 data cache.
 BATCH = 64
 
@@ -33,8 +33,7 @@ Q_RIX, Q_RIY, Q_RIZ, Q_RJX, Q_RJY, Q_RJZ = 18, 19, 20, 21, 22, 23  # lever arms
 # ... and outputs of evaluate_queue
 Q_FN, Q_FN_ELASTIC = 24, 25              # applied normal force, its elastic part
 Q_FX, Q_FY, Q_FZ = 26, 27, 28            # total force on j
-Q_PX, Q_PY, Q_PZ = 29, 30, 31            # the last step's tangential v_rel; evaluate_queue: this step's
-QUEUE_ROWS = 32
+QUEUE_ROWS = 29
 
 
 @kernel(inline="always")
@@ -54,9 +53,6 @@ def queue_contact(queue, column, overlap, normal, point, x_i, v_i, w_i, x_j, v_j
     queue[Q_HX * BATCH + column] = history[0]
     queue[Q_HY * BATCH + column] = history[1]
     queue[Q_HZ * BATCH + column] = history[2]
-    queue[Q_PX * BATCH + column] = history[12]  # history.SLIP
-    queue[Q_PY * BATCH + column] = history[13]
-    queue[Q_PZ * BATCH + column] = history[14]
     queue[Q_E_STAR * BATCH + column] = e_star
     queue[Q_R_STAR * BATCH + column] = r_star
     queue[Q_M_STAR * BATCH + column] = m_star
@@ -76,12 +72,11 @@ def queue_contact(queue, column, overlap, normal, point, x_i, v_i, w_i, x_j, v_j
 @kernel(inline="always")
 def _evaluate(queue, n, dt, clip_attraction, with_tangential):
     for c in range(n):
-        f_n, f_n_elastic, fx, fy, fz, h_x, h_y, h_z, p_x, p_y, p_z = contact_law(
+        f_n, f_n_elastic, fx, fy, fz, h_x, h_y, h_z = contact_law(
             queue[Q_DELTA * BATCH + c],
             queue[Q_NX * BATCH + c], queue[Q_NY * BATCH + c], queue[Q_NZ * BATCH + c],
             queue[Q_VX * BATCH + c], queue[Q_VY * BATCH + c], queue[Q_VZ * BATCH + c],
             queue[Q_HX * BATCH + c], queue[Q_HY * BATCH + c], queue[Q_HZ * BATCH + c],
-            queue[Q_PX * BATCH + c], queue[Q_PY * BATCH + c], queue[Q_PZ * BATCH + c],
             queue[Q_E_STAR * BATCH + c], queue[Q_R_STAR * BATCH + c],
             queue[Q_M_STAR * BATCH + c], queue[Q_C_N * BATCH + c], queue[Q_C_T * BATCH + c],
             queue[Q_MU_S * BATCH + c], queue[Q_SLIP_RATIO * BATCH + c], dt,
@@ -94,9 +89,6 @@ def _evaluate(queue, n, dt, clip_attraction, with_tangential):
         queue[Q_HX * BATCH + c] = h_x
         queue[Q_HY * BATCH + c] = h_y
         queue[Q_HZ * BATCH + c] = h_z
-        queue[Q_PX * BATCH + c] = p_x
-        queue[Q_PY * BATCH + c] = p_y
-        queue[Q_PZ * BATCH + c] = p_z
 
 
 @kernel
@@ -123,9 +115,6 @@ def queued_result(queue, c, history, omega_x, omega_y, omega_z, inv_moment_sum, 
         history[0] = queue[Q_HX * BATCH + c]
         history[1] = queue[Q_HY * BATCH + c]
         history[2] = queue[Q_HZ * BATCH + c]
-        history[12] = queue[Q_PX * BATCH + c]  # history.SLIP
-        history[13] = queue[Q_PY * BATCH + c]
-        history[14] = queue[Q_PZ * BATCH + c]
     tix, tiy, tiz, tjx, tjy, tjz = contact_torques(
         queue[Q_RIX * BATCH + c], queue[Q_RIY * BATCH + c], queue[Q_RIZ * BATCH + c],
         queue[Q_RJX * BATCH + c], queue[Q_RJY * BATCH + c], queue[Q_RJZ * BATCH + c],

@@ -71,36 +71,33 @@ def relative_velocity(point, x_i, v_i, w_i, x_j, v_j, w_j):
 
 
 @kernel(inline="always")
-def spring_velocity(vtx, vty, vtz, px, py, pz, nx, ny, nz, delta, v_n, dt):
-    """The velocity the tangential spring grows by over the step (times dt: its
-    increment): the mean of this step's tangential v_rel and the last step's p (turned
-    into this tangent plane); at a contact's first step (p = 0) this step's, over the
-    part of the step the bodies have touched, delta / |v_n| of it (at most all).
+def spring_step(h_x, h_y, h_z, delta, v_n, dt):
+    """How long this step's tangential v_rel drives the spring before the force is taken:
+    dt / 2 on from the stored history (the spring half a step ahead), or at a contact's
+    first step (no history) the part of the step the bodies have touched, delta / |v_n|
+    of it (at most all).
 
-    v_rel is the end-of-step prediction (the damping needs it), a half step ahead of
-    the motion over the step; with it alone the spring integrates first order in dt
-    (an oblique impact's sticking rebound off by 3 - 4 % at dt = "auto":
-    benchmarks/bench_oblique.py). The mean of two consecutive predictions is the
-    half-step velocity to O(dt^2), so the spring follows the contact's displacement to
-    second order, as the positions do."""
-    along = px * nx + py * ny + pz * nz
-    px, py, pz = px - along * nx, py - along * ny, pz - along * nz
-    if px * px + py * py + pz * pz == 0.0:
+    v_rel is the end-of-step prediction (the damping needs it), half a step ahead of the
+    motion over the step: grown by it x dt the spring integrates first order in dt (an
+    oblique impact's sticking rebound 3 - 4 % off at dt = "auto",
+    benchmarks/bench_oblique.py). Stored half a step ahead, each step's velocity drives
+    it dt / 2 before the force and dt / 2 after, which is the trapezoid of two
+    consecutive predictions, the half-step velocity to O(dt^2): second order, as the
+    positions are."""
+    if h_x * h_x + h_y * h_y + h_z * h_z == 0.0:
         closing = abs(v_n) * dt
-        touched = delta / closing if delta < closing else 1.0
-        return touched * vtx, touched * vty, touched * vtz
-    return 0.5 * (vtx + px), 0.5 * (vty + py), 0.5 * (vtz + pz)
+        return delta / closing * dt if delta < closing else dt
+    return 0.5 * dt
 
 
 @kernel(inline="always")
-def contact_law(delta, nx, ny, nz, vx, vy, vz, h_x, h_y, h_z, px, py, pz, e_star, r_star,
-                m_star, c_n, c_t, mu_s, slip_ratio, dt, clip_attraction, with_tangential):
+def contact_law(delta, nx, ny, nz, vx, vy, vz, h_x, h_y, h_z, e_star, r_star, m_star,
+                c_n, c_t, mu_s, slip_ratio, dt, clip_attraction, with_tangential):
     """The force on j of one contact, Eqs. 14-17, from scalars only (so that a sweep can
     evaluate many contacts in one SIMD loop): overlap delta, unit normal n, v_rel,
-    tangential history h and the last step's tangential v_rel p (history.SLIP).
-    Returns (f_n, F_n^e, F_x, F_y, F_z, h_x, h_y, h_z, vt_x, vt_y, vt_z): the applied
-    normal force and its elastic part, the total force on j, the new history and this
-    step's tangential v_rel (both unchanged without the tangential law)."""
+    tangential history h (the spring half a step ahead: spring_step). Returns (f_n,
+    F_n^e, F_x, F_y, F_z, h_x, h_y, h_z): the applied normal force and its elastic part,
+    the total force on j and the new history (unchanged without the tangential law)."""
     v_n = vx * nx + vy * ny + vz * nz
     f_n, f_n_elastic = normal_force(delta, v_n, e_star, r_star, m_star, c_n,
                                     clip_attraction)
@@ -109,16 +106,17 @@ def contact_law(delta, nx, ny, nz, vx, vy, vz, h_x, h_y, h_z, px, py, pz, e_star
         vtx, vty, vtz = vx - v_n * nx, vy - v_n * ny, vz - v_n * nz
         delta_t_max = max_tangential_displacement(mu_s, slip_ratio, delta)
         h_x, h_y, h_z = projected_history(h_x, h_y, h_z, nx, ny, nz)
-        sx, sy, sz = spring_velocity(vtx, vty, vtz, px, py, pz, nx, ny, nz, delta, v_n, dt)
-        h_x, h_y, h_z, length = advanced_history(h_x, h_y, h_z, sx, sy, sz, dt,
+        driven = spring_step(h_x, h_y, h_z, delta, v_n, dt)
+        h_x, h_y, h_z, length = advanced_history(h_x, h_y, h_z, vtx, vty, vtz, driven,
                                                  delta_t_max)
         ftx, fty, ftz = tangential_force(h_x, h_y, h_z, length, vtx, vty, vtz, f_n_elastic,
                                          f_n, m_star, mu_s, c_t, delta_t_max)
         fx += ftx
         fy += fty
         fz += ftz
-        px, py, pz = vtx, vty, vtz
-    return f_n, f_n_elastic, fx, fy, fz, h_x, h_y, h_z, px, py, pz
+        half = 0.5 * dt  # stored half a step ahead (uncapped: the next step caps it)
+        h_x, h_y, h_z = h_x + vtx * half, h_y + vty * half, h_z + vtz * half
+    return f_n, f_n_elastic, fx, fy, fz, h_x, h_y, h_z
 
 
 @kernel(inline="always")
@@ -154,20 +152,13 @@ def _pair_force(delta, normal, point, x_i, v_i, w_i, x_j, v_j, w_j, effective,
     and its elastic part."""
     rix, riy, riz, rjx, rjy, rjz, vx, vy, vz = relative_velocity(point, x_i, v_i, w_i,
                                                                  x_j, v_j, w_j)
-    # a whole history row (contact.history) carries the last step's slip velocity; a
-    # bare spring of 3 does not, and every call is then a contact's first step
-    whole_row = history.shape[0] > 14
-    px, py, pz = (history[12], history[13], history[14]) if whole_row else (0.0, 0.0, 0.0)
-    f_n, f_n_elastic, fx, fy, fz, h_x, h_y, h_z, px, py, pz = contact_law(
+    f_n, f_n_elastic, fx, fy, fz, h_x, h_y, h_z = contact_law(
         delta, normal[0], normal[1], normal[2], vx, vy, vz, history[0], history[1],
-        history[2], px, py, pz, effective[EFF_E_STAR], effective[EFF_R_STAR],
-        effective[EFF_M_STAR], interaction[INT_C_N], interaction[INT_C_T],
-        interaction[INT_MU_S], interaction[INT_SLIP_RATIO], dt, clip_attraction,
-        with_tangential)
+        history[2], effective[EFF_E_STAR], effective[EFF_R_STAR], effective[EFF_M_STAR],
+        interaction[INT_C_N], interaction[INT_C_T], interaction[INT_MU_S],
+        interaction[INT_SLIP_RATIO], dt, clip_attraction, with_tangential)
     if with_tangential:
         history[0], history[1], history[2] = h_x, h_y, h_z
-        if whole_row:
-            history[12], history[13], history[14] = px, py, pz
     force_i[0], force_i[1], force_i[2] = -fx, -fy, -fz
     (torque_i[0], torque_i[1], torque_i[2], torque_j[0], torque_j[1],
      torque_j[2]) = contact_torques(rix, riy, riz, rjx, rjy, rjz, fx, fy, fz,

@@ -91,9 +91,9 @@ def new_stats() -> np.ndarray:
 
 @kernel(inline="always")
 def _clear_tangential(history_floats, k):
-    """No spring and no slip velocity of a last step: the pair is apart."""
-    for c in (0, 1, 2, 12, 13, 14):  # history.TANGENTIAL, history.SLIP
-        history_floats[k, c] = 0.0
+    history_floats[k, 0] = 0.0
+    history_floats[k, 1] = 0.0
+    history_floats[k, 2] = 0.0
 
 
 @kernel(inline="always")

@@ -30,13 +30,11 @@ if TYPE_CHECKING:
     from pardem.simulation import Simulation
 
 FORMAT = "pardem-checkpoint"
-FORMAT_VERSION = 3
-# Older versions had fewer history floats, read with the missing columns zero: version 1
-# (before the warm-start rates) 8, i.e. no extrapolation at the first step; version 2
-# (before the spring's slip velocity, history.SLIP) 12, i.e. the first step after the
-# restart grows each spring by that step's velocity alone, as a new contact's.
-READABLE_VERSIONS = (1, 2, 3)
-_OLD_HISTORY_FLOATS = {1: 8, 2: 12}
+FORMAT_VERSION = 2
+# Version 1 (before the warm-start rates) had history floats of 8 columns; its rows are
+# read with the rate columns zero, i.e. no extrapolation at the first step.
+READABLE_VERSIONS = (1, 2)
+_V1_HISTORY_FLOATS = 8
 TMP_SUFFIX = ".tmp"
 # A restarting scene's shape volumes must match the checkpoint's to this relative error
 VOLUME_MATCH_TOLERANCE = 1e-9
@@ -227,9 +225,9 @@ def _read(file: h5py.File, name: str) -> Checkpoint:
         columns = {column: _rows(file, name, f"{group}/{column}",
                                  *_history_column(column, version))
                    for column in HISTORY_COLUMNS}
-        if version in _OLD_HISTORY_FLOATS:
+        if version == 1:
             floats = np.zeros((len(columns["floats"]), N_FLOAT))
-            floats[:, :_OLD_HISTORY_FLOATS[version]] = columns["floats"]
+            floats[:, :_V1_HISTORY_FLOATS] = columns["floats"]
             columns["floats"] = floats
         if len({len(rows) for rows in columns.values()}) != 1:
             raise InputError(name, group, "keys, floats and ints have different row counts")
@@ -256,8 +254,8 @@ def _read(file: h5py.File, name: str) -> Checkpoint:
 
 def _history_column(column: str, version: int) -> tuple[np.dtype, tuple[int, ...]]:
     """(dtype, row shape) of a history dataset in a checkpoint of this format version."""
-    if column == "floats" and version in _OLD_HISTORY_FLOATS:
-        return np.dtype(np.float64), (_OLD_HISTORY_FLOATS[version],)
+    if column == "floats" and version == 1:
+        return np.dtype(np.float64), (_V1_HISTORY_FLOATS,)
     return HISTORY_COLUMNS[column]
 
 
