@@ -1,9 +1,10 @@
 """Tangential contact law: Mindlin-type friction spring with Coulomb cap (seed Eqs. 16-17).
 
 The pair's history delta_t (float64[3], world frame) is the accumulated tangential
-displacement of j relative to i, delta_t += v_s dt, v_s the slip velocity over the step
-(pair.spring_velocity: the mean of this and the last step's tangential v_rel, second
-order in dt). Each step it is first turned into the current tangent plane (projected, then
+displacement of j relative to i, delta_t += v_t dt, stored half a step ahead
+(pair.spring_step: each step's tangential v_rel drives it dt/2 before the force and
+dt/2 after, second order in dt). Each step it is first turned into the current tangent
+plane (projected, then
 rescaled to its previous length) and, after the increment, capped at
 delta_t,max = mu_s * s * delta_n with s = E* / (4 G*) ((2 - nu) / [2 (1 - nu)] for
 equal materials; the seed's delta_n in a denominator is a typesetting error). Capping
