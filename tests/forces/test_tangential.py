@@ -1,5 +1,6 @@
 """Tangential law: Mindlin spring up to the Coulomb limit, history projection."""
 import numpy as np
+import pytest
 
 from pardem.forces.effective import effective_shear_modulus
 from pardem.forces.normal import hertz_elastic_force
@@ -115,3 +116,25 @@ def test_small_tilt_series_keeps_the_length_to_round_off():
         project_history(hist, n)
         np.testing.assert_allclose(hist, exact, rtol=0, atol=4e-16 * length)
         assert abs(np.linalg.norm(hist) / length - 1.0) < 1e-15  # a few ulp
+
+
+def test_the_spring_is_stored_half_a_step_ahead_of_the_force():
+    """forces.pair.contact_law with a steady slip v along x: a new contact (no history)
+    is driven over the part of the step it touched (overlap / |v_n| of it) before the
+    force, and stored dt/2 further on; from then on each step's velocity drives it dt/2
+    before the force and dt/2 after, so the force's spring is exactly v x the time in
+    contact (the trapezoid of a steady velocity)."""
+    from pardem.forces.pair import contact_law
+
+    dt, v, v_n, overlap = 1e-6, 0.01, -0.5, 2e-7  # touched 2e-7 / 5e-7 = 0.4 of the step
+    args = (1e8, 1e-3, 1e-4, 0.0, 0.0, 0.5, 0.429, dt, True, True)  # E*, R*, m*, C_n, C_t, mu, s
+    h = (0.0, 0.0, 0.0)
+    springs = []
+    for step in range(3):
+        out = contact_law(overlap, 0.0, 0.0, 1.0, v, 0.0, v_n if step == 0 else 0.0, *h, *args)
+        h = out[5:8]
+        springs.append(h[0])
+    assert springs[0] == pytest.approx((0.4 + 0.5) * v * dt, rel=1e-12)
+    assert springs[1] == pytest.approx((0.4 + 1.5) * v * dt, rel=1e-12)
+    assert springs[2] == pytest.approx((0.4 + 2.5) * v * dt, rel=1e-12)
+    assert h[1] == h[2] == 0.0

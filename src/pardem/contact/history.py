@@ -7,7 +7,8 @@ pair list is built in that order). Between rebuilds row p belongs to element pai
 
 Float columns (P, N_FLOAT):
     0-2  TANGENTIAL   accumulated tangential spring delta_t (world frame, kept in the
-                      current tangent plane by the force law)
+                      current tangent plane by the force law), half a step ahead:
+                      with the last step's slip velocity x dt/2 (forces.pair.spring_step)
     3-5  MIDWAY       warm-start midway point X0 in body i's own frame, relative to
                       its centre of mass (survives migration)
     6    LAMBDA       warm-start Newton multiplier lambda
