@@ -757,16 +757,14 @@ class Simulation:
     def mechanical_energy(self) -> float:
         """Kinetic + gravitational potential + elastic contact energy of all ranks [J]
         (collective; each contact counted once, by the owner of its lower-id body)."""
-        kinetic, potential = self._local_energies()
-        return float(np.sum(self.domain.sum(np.array([kinetic, potential,
-                                                      self.stats.elastic_energy]))))
+        return self._energies()[1]
 
     def _energies(self) -> tuple[float, float]:
         """(kinetic, mechanical) energy of all ranks: kinetic + gravity + the normal
         springs' elastic energy of the last evaluation. The tangential springs' is left
         out: it is never negative, so the mechanical energy of a passive system never
-        exceeds its value at a moment when they hold none (the reference, taken at the
-        set-up, where every spring is fresh). Collective."""
+        exceeds its value at a moment when they hold none (the energy check's reference,
+        taken at the set-up, where every spring is fresh). Collective."""
         kinetic_local, potential_local = self._local_energies()
         kinetic, potential, elastic = self.domain.sum(
             np.array([kinetic_local, potential_local, self.stats.elastic_energy]))
