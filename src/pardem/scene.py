@@ -239,6 +239,15 @@ class Scene:
     def particle_count(self) -> int:
         return len(self.particles) + sum(ins.count for ins in self.insertions)
 
+    def bodies_per_shape(self) -> dict[str, int]:
+        """Every shape's number of bodies, explicit and inserted (0 for an unused one)."""
+        counts = {name: 0 for name in self.shapes}
+        for particle in self.particles:
+            counts[particle.shape] += 1
+        for insertion in self.insertions:
+            counts[insertion.shape] += insertion.count
+        return counts
+
     def require_particles(self) -> None:
         """Bad input for a run: a scene that defines shapes but no body (a scene file
         may leave them out, e.g. to check its shapes, but there is nothing to run)."""

@@ -850,11 +850,11 @@ class Simulation:
         deepest = max(self._worst_overlap, others_overlap)
         if deepest > MAX_OVERLAP_FRACTION:
             ids = self._worst_overlap_ids
-            found = [found for found in self.domain.comm.allgather(
+            reports = [report for report in self.domain.comm.allgather(
                 (ids, self._impact_speed_at_limit(ids) if ids != NO_OVERLAP else 0.0))
-                if found[0] != NO_OVERLAP]
-            what = " / ".join(sorted({_overlap_between(ids) for ids, _ in found}))
-            self._raise_overlap(deepest, what, np.nanmin([speed for _, speed in found] + [math.inf]))
+                if report[0] != NO_OVERLAP]
+            what = " / ".join(sorted({_overlap_between(ids) for ids, _ in reports}))
+            self._raise_overlap(deepest, what, np.nanmin([speed for _, speed in reports] + [math.inf]))
         return bool(wish or others_rebuild)
 
     def _agree_on_overlap(self) -> None:

@@ -92,7 +92,7 @@ def compile_kernels(scene: Scene, console: Console) -> None:
 def _check_initial_overlaps(scene: Scene) -> None:
     """Refuse explicit particles that overlap each other beyond the blow-up limit, as
     a run's set-up does (walls: the scene's own check)."""
-    if len(scene.particles) < 2:
+    if len(scene.particles) < 2:  # nothing to test: leave the contact kernels unimported
         return
     from pardem.contact.initial import deepest_initial_overlap, initial_overlap_error
     from pardem.forces.normal import MAX_OVERLAP_FRACTION
@@ -122,12 +122,8 @@ def _check_ranks(scene: Scene, console: Console) -> None:
 
 def memory_estimate(scene: Scene) -> tuple[int, int]:
     """(bytes of body state and contact history, expected element contacts)."""
-    counts = {name: 0 for name in scene.shapes}
-    for particle in scene.particles:
-        counts[particle.shape] += 1
-    for insertion in scene.insertions:
-        counts[insertion.shape] += insertion.count
-    elements = sum(n * len(scene.shapes[name].shape.elements) for name, n in counts.items())
+    elements = sum(n * len(scene.shapes[name].shape.elements)
+                   for name, n in scene.bodies_per_shape().items())
     contacts = CONTACTS_PER_ELEMENT * elements
     return scene.particle_count * BYTES_PER_BODY + contacts * BYTES_PER_CONTACT, contacts
 

@@ -96,8 +96,6 @@ def choose_time_step(scene: Scene) -> TimeStepChoice:
     contact_time, contact_what = min(_contacts(scene, bodies, speed), key=lambda c: c[0],
                                      default=(math.inf, "nothing"))[:2]
     hertz_bound = contact_time / HERTZ_STEPS_PER_CONTACT
-    sources = [f"free fall {fall:.3g} m"] if fall > 0.0 else []
-    sources += [f"twice the largest given speed {given_speed:.3g} m/s"] if given_speed > 0.0 else []
     # against a wall only one body moves: the fall and the given speed once
     wall_speed = speed - given_speed
     impact_warning = _impact_warning(scene, bodies, speed, wall_speed)
@@ -108,6 +106,8 @@ def choose_time_step(scene: Scene) -> TimeStepChoice:
             f"(R = {rayleigh_body.radius:.3g} m, material '{rayleigh_body.material}')"
         )
     else:
+        sources = [f"free fall {fall:.3g} m"] if fall > 0.0 else []
+        sources += [f"twice the largest given speed {given_speed:.3g} m/s"] if given_speed > 0.0 else []
         safe_reason = (
             f"Hertz contact time {contact_time:.3g} s / {HERTZ_STEPS_PER_CONTACT:g} for {contact_what} "
             f"at {speed:.3g} m/s ({' plus '.join(sources)})"
@@ -128,8 +128,7 @@ def choose_time_step(scene: Scene) -> TimeStepChoice:
 
 def _bodies_in_use(scene: Scene) -> list[_Body]:
     """One entry per shape that bodies use (every shape when the scene has no bodies)."""
-    used = {p.shape for p in scene.particles} | {ins.shape for ins in scene.insertions}
-    names = [name for name in scene.shapes if name in used] or list(scene.shapes)
+    names = [name for name, n in scene.bodies_per_shape().items() if n] or list(scene.shapes)
     return [_body(scene, name) for name in names]
 
 
@@ -206,11 +205,11 @@ def _contacts(scene: Scene, bodies: list[_Body], speed: float,
     wall_speed = speed if wall_speed is None else wall_speed
     walls = [_wall(scene, name) for name in sorted({w.material for w in scene.all_walls()})]
     found = []
-    counts = _body_counts(scene)
+    counts = scene.bodies_per_shape()
     for i, a in enumerate(bodies):
         # a shape meets itself only where the scene has two bodies of it (or none at all)
         others = [(b, f"shapes '{a.shape}' and '{b.shape}'", speed) for b in bodies[i:]
-                  if b is not a or counts.get(a.shape, 0) != 1]
+                  if b is not a or counts[a.shape] != 1]
         others += [(w, f"shape '{a.shape}' on {w.shape}", wall_speed) for w in walls]
         for b, what, v in others:
             if v <= 0.0:
@@ -220,15 +219,6 @@ def _contacts(scene: Scene, bodies: list[_Body], speed: float,
             depth = hertz_max_overlap(m_star, e_star, r_star, v) / min(a.radius, b.radius)
             found.append((time, what, depth, v))
     return found
-
-
-def _body_counts(scene: Scene) -> dict[str, int]:
-    counts: dict[str, int] = {}
-    for particle in scene.particles:
-        counts[particle.shape] = counts.get(particle.shape, 0) + 1
-    for insertion in scene.insertions:
-        counts[insertion.shape] = counts.get(insertion.shape, 0) + insertion.count
-    return counts
 
 
 def _impact_warning(scene: Scene, bodies: list[_Body], speed: float, wall_speed: float) -> str | None:
