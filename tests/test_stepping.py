@@ -88,6 +88,9 @@ def test_fused_steps_on_ranks_follow_the_per_phase_steps_bit_for_bit(blockiness,
     assert fused.step_index == phases.step_index == 2000
     assert min(ghosts) > 0
     assert fused.stats.rebuilds == phases.stats.rebuilds > 10
+    # rebuilds that kept the ghosts (parallel.domain.redistribute) and ones that did not
+    assert fused.domain.unchanged_rebuilds == phases.domain.unchanged_rebuilds
+    assert 0 < fused.domain.unchanged_rebuilds < fused.stats.rebuilds
     assert world.allreduce(fused.stats.contacts) == world.allreduce(phases.stats.contacts) > 0
     assert fused.domain.bytes_exchanged == phases.domain.bytes_exchanged > 0
     assert bool(fused.domain.exchange_counters[1] > 0) is native

@@ -519,15 +519,23 @@ class Simulation:
 
     # ------------------------------------------------------------------ neighbour lists
 
-    def _rebuild(self) -> None:
-        """Migrate and exchange ghosts (K ranks), then rebuild the neighbour lists."""
+    def _rebuild(self, refresh_arrived: bool = False) -> None:
+        """Migrate and exchange ghosts (K ranks), then rebuild the neighbour lists.
+        refresh_arrived: this step's ghost refresh message arrived and is not unpacked
+        yet (the step kernels stop before unpacking when a rebuild is agreed); where
+        the rebuild keeps the ghosts it is unpacked here, else the ghosts come whole."""
         started = time.perf_counter()
         if self.domain.parallel:
-            arrays, n_owned, self.pair_history, self.wall_history = self.domain.redistribute(
+            moved = self.domain.redistribute(
                 self.bodies.arrays(owned_only=True), self.pair_history, self.wall_history,
                 lambda owned: self.table.shape_bound_radius[owned["shape"]])
-            self.bodies = Bodies.from_arrays(arrays, n_owned)
-            self.domain.bind_ghosts(self.bodies.arrays())
+            if moved is None:  # the same owners and ghosts: only their state is new
+                if refresh_arrived:
+                    self.domain.unpack_refresh()
+            else:
+                arrays, n_owned, self.pair_history, self.wall_history = moved
+                self.bodies = Bodies.from_arrays(arrays, n_owned)
+                self.domain.bind_ghosts(self.bodies.arrays())
         self.timings["communication"] += time.perf_counter() - started
         started = time.perf_counter()
         b = self.bodies
@@ -685,7 +693,7 @@ class Simulation:
                 start = START_UNPACK  # the message arrived; unpacked unless rebuilding
                 rebuild = self._agree(rebuild, *exchange)
             if rebuild:
-                self._rebuild()
+                self._rebuild(refresh_arrived=exchange is not None)
                 start = START_FINISH  # the step in progress goes on with its forces
             if done and self.step_index % CHECK_EVERY == 0:
                 self.check_health()
@@ -717,7 +725,7 @@ class Simulation:
             self.timings["communication"] += time.perf_counter() - started
             start = START_UNPACK
             if rebuild:
-                self._rebuild()
+                self._rebuild(refresh_arrived=True)
                 start = START_FINISH
             at_end = remaining == 1 or (self.step_index + 1) % CHECK_EVERY == 0
             done, wish, _ = self._run_kernel(1 if at_end else 2, start)

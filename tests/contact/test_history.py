@@ -83,6 +83,41 @@ def test_unpack_keeps_own_row_for_a_shared_key():
     assert as_dict(merged) == as_dict(mine)
 
 
+def _joined_and_sorted(mine, theirs):
+    """unpack's rule by a stable sort of all rows: per key, the first row (mine first)."""
+    keys = np.concatenate([mine.keys, theirs.keys])
+    floats = np.concatenate([mine.floats, theirs.floats])
+    ints = np.concatenate([mine.ints, theirs.ints])
+    order = np.lexsort((np.arange(len(keys)), keys[:, 1], keys[:, 0]))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = np.any(keys[order][1:] != keys[order][:-1], axis=1)
+    return keys[order[first]], floats[order[first]], ints[order[first]]
+
+
+def test_unpack_merges_rows_in_any_order_as_a_stable_sort_would():
+    """Received rows sorted (a migration from one rank) or not (several ranks, a
+    checkpoint), with keys this rank holds and keys received twice: one row per key,
+    this rank's where it has one, else the first received."""
+    rng = np.random.default_rng(5)
+    for shuffle in (False, True):
+        mine = filled_history(rng, sorted_unique_keys(rng, 400))
+        extra = sorted_unique_keys(rng, 200, id_range=70)
+        received_keys = np.concatenate([extra, mine.keys[::4], extra[::3]])
+        if shuffle:
+            received_keys = received_keys[rng.permutation(len(received_keys))]
+        else:
+            received_keys = np.unique(received_keys, axis=0)
+        theirs = filled_history(rng, received_keys)
+        merged = mine.unpack(theirs)
+        keys, floats, ints = _joined_and_sorted(mine, theirs)
+        np.testing.assert_array_equal(merged.keys, keys)
+        np.testing.assert_array_equal(merged.floats, floats)
+        np.testing.assert_array_equal(merged.ints, ints)
+        assert len(np.unique(merged.keys, axis=0)) == len(merged)
+    empty = ContactHistory.empty().unpack(ContactHistory.empty())
+    assert len(empty) == 0
+
+
 def test_history_follows_pairs_through_a_rebuild():
     # Build, tag each pair's row with its own key, move, rebuild, carry: every surviving
     # pair still finds its own tag; the new pairs are fresh.

@@ -60,6 +60,8 @@ def test_two_ranks_reproduce_one_rank_bit_for_bit(rolling_friction):
     assert reference.stats.contacts > 10
     # ... and touching pairs did cross it during the run
     assert touching_across > 0
+    # most rebuilds kept the ghosts (parallel.domain.redistribute), some did not
+    assert 0 < decomposed.domain.unchanged_rebuilds < decomposed.stats.rebuilds
     assert abs(decomposed.mechanical_energy() / reference.mechanical_energy() - 1) < 1e-12
 
 

@@ -87,6 +87,47 @@ def _copy_matching_rows(old_keys, old_floats, old_ints, new_keys, floats, ints):
                 ints[k, c] = old_ints[i, c]
 
 
+@kernel
+def _keys_sorted(keys):
+    """True when the (P, 2) keys are in non-decreasing (first, second) order."""
+    for k in range(1, keys.shape[0]):
+        if keys[k, 0] < keys[k - 1, 0] or (keys[k, 0] == keys[k - 1, 0]
+                                           and keys[k, 1] < keys[k - 1, 1]):
+            return False
+    return True
+
+
+@kernel
+def _merge_sorted_keys(mine, theirs, source):
+    """Rows of two sorted key lists in key order, one per key (mine where both hold
+    it, else the first of theirs), as rows of [mine; theirs] in source[:count]; returns
+    count. One merge: a stable sort of the joined keys cost a rebuild that migrates
+    bodies a fifth of its time (benchmarks/README.md, "The rebuild on K ranks")."""
+    n_mine = mine.shape[0]
+    n_theirs = theirs.shape[0]
+    i = 0
+    j = 0
+    count = 0
+    last_first = 0
+    last_second = 0
+    while i < n_mine or j < n_theirs:
+        take_mine = j == n_theirs or (i < n_mine and (
+            mine[i, 0] < theirs[j, 0]
+            or (mine[i, 0] == theirs[j, 0] and mine[i, 1] <= theirs[j, 1])))
+        if take_mine:
+            first, second, row = mine[i, 0], mine[i, 1], i
+            i += 1
+        else:
+            first, second, row = theirs[j, 0], theirs[j, 1], n_mine + j
+            j += 1
+        if count == 0 or first != last_first or second != last_second:
+            source[count] = row
+            count += 1
+            last_first = first
+            last_second = second
+    return count
+
+
 @dataclass
 class ContactHistory:
     """Parallel arrays: keys (P, 2) sorted, floats (P, N_FLOAT), ints (P, N_INT)."""
@@ -141,16 +182,22 @@ class ContactHistory:
         return ContactHistory(self.keys[keep], self.floats[keep], self.ints[keep])
 
     def unpack(self, received: "ContactHistory") -> "ContactHistory":
-        """Merge received rows; a key held on both sides keeps this rank's row (both
-        ranks evaluated the pair identically). The result is sorted by key."""
-        keys = np.concatenate([self.keys, received.keys])
+        """Merge received rows (in any order) into this history (sorted, one row per
+        key); a key held on both sides keeps this rank's row (both ranks evaluated the
+        pair identically), a key received twice its first row. The result is sorted
+        by key."""
+        received_keys = np.ascontiguousarray(received.keys, dtype=np.int64)
+        if len(received_keys) and not _keys_sorted(received_keys):
+            # a stable sort keeps the first of equal received keys first
+            order = np.argsort(_as_records(received_keys), kind="stable")
+            received = ContactHistory(received_keys[order], received.floats[order],
+                                      received.ints[order])
+            received_keys = received.keys
+        source = np.empty(len(self) + len(received), dtype=np.int64)
+        count = _merge_sorted_keys(np.ascontiguousarray(self.keys, dtype=np.int64),
+                                   received_keys, source)
+        order = source[:count]
+        keys = np.concatenate([self.keys, received_keys])
         floats = np.concatenate([self.floats, received.floats])
         ints = np.concatenate([self.ints, received.ints])
-        records = _as_records(keys)
-        # A stable sort puts this rank's row first among equal keys.
-        order = np.argsort(records, kind="stable")
-        sorted_records = records[order]
-        first = np.ones(order.shape[0], dtype=bool)
-        first[1:] = sorted_records[1:] != sorted_records[:-1]
-        order = order[first]
         return ContactHistory(keys[order], floats[order], ints[order])

@@ -52,6 +52,7 @@ class Domain:
         self.native = native_exchange(self.comm) if self.comm is not None else None
         self.use_native = True
         self.exchange_counters = np.zeros(2)  # that Alltoallv's seconds and count
+        self.unchanged_rebuilds = 0  # rebuilds that kept the ghosts (redistribute)
 
     @property
     def native_in_use(self) -> bool:
@@ -113,23 +114,54 @@ class Domain:
         return {name: np.ascontiguousarray(array[mine]) for name, array in arrays.items()}
 
     def redistribute(self, arrays: dict[str, np.ndarray], pair_history: ContactHistory,
-                     wall_history: ContactHistory, bound_radius_of) -> tuple:
+                     wall_history: ContactHistory, bound_radius_of) -> tuple | None:
         """At a rebuild: migrate bodies that left their slab (with their history), then
-        exchange whole ghost bodies. Returns (arrays with ghosts, n_owned, histories)."""
+        exchange whole ghost bodies. Returns (arrays with ghosts, n_owned, histories),
+        or None when no body changes rank and every rank sends the same ghosts as
+        before (the same rows, most rebuilds of a pour): the body arrays, the ghost
+        plan and its buffers stay, and the ghosts need only their refreshed state
+        (unpack_refresh). Collective; one Allreduce decides it for all ranks."""
         if self.comm is None:
             return arrays, len(arrays["id"]), pair_history, wall_history
-        from pardem.parallel.exchange import exchange_ghosts, ghost_plan, migrate
+        from pardem.parallel.exchange import (count_changes, exchange_ghosts,
+                                              ghost_destinations, ghost_plan, migrate)
 
+        ids = arrays["id"]
+        coordinate = arrays["position"][:, self.axis]
+        radius = bound_radius_of(arrays)
+        destinations = ghost_destinations(self.decomposition, self.rank, coordinate, radius,
+                                          self.ghost_reach)
+        # rows are compared as rows: only where the owned rows are still in id order
+        # (a migration sorts them) do the same rows hold the same bodies
+        same = (self.plan is not None and self.plan.n_owned == ids.size
+                and not np.any(ids[1:] < ids[:-1]) and self.plan.sends(*destinations))
         try:
-            moved = migrate(self.comm, self.decomposition, arrays, pair_history, wall_history)
+            leaving, changed = count_changes(
+                self.comm, self.decomposition, ids,
+                self.decomposition.slab_index(coordinate), not same)
+            if leaving == 0 and changed == 0:
+                self.unchanged_rebuilds += 1
+                return None
+            moved = migrate(self.comm, self.decomposition, arrays, pair_history,
+                            wall_history, leaving=leaving)
         except OutsideDomainError as exc:
             raise RunError(f"lost bodies: {exc}") from None
         owned = moved.arrays
         self.plan = ghost_plan(self.comm, self.decomposition, owned["position"],
-                               bound_radius_of(owned), self.ghost_reach)
+                               bound_radius_of(owned), self.ghost_reach,
+                               destinations if moved.arrays is arrays else None)
         with_ghosts = exchange_ghosts(self.plan, owned, GHOST_REFRESH)
         self.bytes_exchanged += moved.bytes_sent + self.plan.full_bytes_sent
         return with_ghosts, len(owned["id"]), moved.pair_history, moved.wall_history
+
+    def unpack_refresh(self) -> None:
+        """The ghosts' state from the refresh message that arrived last (after a
+        redistribute that kept the ghosts, where the step had not unpacked it yet)."""
+        from pardem.parallel.refresh import unpack_refresh_call
+
+        plan = self.plan
+        unpack_refresh_call(plan.recv_buffer, plan.recv_row_start, plan.recv_at, self.rank,
+                            plan.n_owned, self.kernel_args[1])
 
     def bind_ghosts(self, arrays: dict[str, np.ndarray]) -> None:
         """After redistribute: the body arrays (owned rows, then ghosts) that the ghost

@@ -154,17 +154,19 @@ def _kept_history(history: ContactHistory, body_sides: int,
     return history.involving(owned_ids_sorted, body_sides)
 
 
-def _count_leaving(comm: MPI.Comm, decomposition: SlabDecomposition, ids: np.ndarray,
-                   owner: np.ndarray) -> int:
-    """Collective: the number of bodies that change rank, over all ranks; every rank
-    raises OutsideDomainError naming all lost bodies (a non-finite centre: in no slab)."""
+def count_changes(comm: MPI.Comm, decomposition: SlabDecomposition, ids: np.ndarray,
+                  owner: np.ndarray, ghosts_changed: bool = True) -> tuple[int, int]:
+    """Collective: (the number of bodies that change rank, the number of ranks whose
+    ghost sends changed: `ghosts_changed` summed), over all ranks, in one Allreduce;
+    every rank raises OutsideDomainError naming all lost bodies (a non-finite centre:
+    in no slab)."""
     outside = owner < 0
-    local = np.array([np.count_nonzero(outside), np.count_nonzero(owner != comm.rank)],
-                     dtype=np.int64)
-    total = np.zeros(2, dtype=np.int64)
+    local = np.array([np.count_nonzero(outside), np.count_nonzero(owner != comm.rank),
+                      int(bool(ghosts_changed))], dtype=np.int64)
+    total = np.zeros(3, dtype=np.int64)
     comm.Allreduce(local, total)
     if total[0] == 0:
-        return int(total[1])
+        return int(total[1]), int(total[2])
     # Error path only: a pickled gather of the few lost ids is fine here.
     lost = np.sort(np.concatenate(comm.allgather(ids[outside])).astype(np.int64))
     raise OutsideDomainError(lost, decomposition.axis, decomposition.lo, decomposition.hi)
@@ -172,7 +174,8 @@ def _count_leaving(comm: MPI.Comm, decomposition: SlabDecomposition, ids: np.nda
 
 def migrate(comm: MPI.Comm, decomposition: SlabDecomposition,
             arrays: dict[str, np.ndarray], pair_history: ContactHistory,
-            wall_history: ContactHistory | None = None) -> Migration:
+            wall_history: ContactHistory | None = None,
+            leaving: int | None = None) -> Migration:
     """Send every owned body whose centre left this rank's slab to its new owner.
 
     arrays must hold "id" (int64) and "position" (N, 3) and only owned rows. A body
@@ -181,6 +184,8 @@ def migrate(comm: MPI.Comm, decomposition: SlabDecomposition,
     [id << 20 | e, wall]) with their body. Afterwards a rank keeps the history rows
     that involve one of its owned bodies. Raises OutsideDomainError on every rank when
     a centre is in no slab (non-finite) on any rank (the caller: RunError, exit 1).
+    `leaving`: the count_changes the caller already made (its first value), else made
+    here.
     """
     if wall_history is None:
         wall_history = ContactHistory.empty()
@@ -189,7 +194,9 @@ def migrate(comm: MPI.Comm, decomposition: SlabDecomposition,
         raise ValueError(f"{decomposition.ranks} slabs for {ranks} ranks")
     ids = np.asarray(arrays["id"], dtype=np.int64)
     owner = decomposition.slab_index(arrays["position"][:, decomposition.axis])
-    if _count_leaving(comm, decomposition, ids, owner) == 0:
+    if leaving is None:
+        leaving = count_changes(comm, decomposition, ids, owner)[0]
+    if leaving == 0:
         # No body changes rank anywhere (most rebuilds): no messages, and every history
         # row still involves an owned body (the pair list has no ghost-ghost pairs).
         if np.any(ids[1:] < ids[:-1]):
@@ -228,9 +235,17 @@ def migrate(comm: MPI.Comm, decomposition: SlabDecomposition,
                         send_counts[:, 0], recv_counts[:, 0]), body_fields)
     merged_ids = np.concatenate([ids[staying], received["id"]])
     order = np.argsort(merged_ids, kind="stable")
-    new_arrays = {name: np.ascontiguousarray(
-        np.concatenate([arrays[name][staying], received[name]])[order])
-        for name in arrays}
+    # where each staying and each received row goes: two writes an array, not a join
+    # and a gather (the join's copies were a tenth of a migrating rebuild)
+    place = np.empty_like(order)
+    place[order] = np.arange(order.size)
+    stay_place, received_place = place[:staying.size], place[staying.size:]
+    new_arrays = {}
+    for name, array in arrays.items():
+        merged = np.empty((order.size,) + array.shape[1:], dtype=array.dtype)
+        merged[stay_place] = array[staying]
+        merged[received_place] = received[name]
+        new_arrays[name] = merged
     owned_ids_sorted = merged_ids[order]
 
     histories = []
@@ -279,6 +294,13 @@ class GhostPlan:
     refresh_layout: tuple = ()
     refresh_messages: tuple = ()
     header_at: tuple[int, ...] = ()  # where the other ranks' headers are in recv_buffer
+
+    def sends(self, rows: np.ndarray, dest: np.ndarray) -> bool:
+        """True when ghost_destinations' (rows, dest) are this plan's sends: the same
+        rows to the same ranks, in the same order."""
+        return (rows.size == self.send_rows.size and np.array_equal(rows, self.send_rows)
+                and np.array_equal(np.bincount(dest, minlength=self.send_counts.size),
+                                   self.send_counts))
 
     @property
     def n_ghost(self) -> int:
@@ -335,13 +357,18 @@ def ghost_destinations(decomposition: SlabDecomposition, rank: int, coordinate: 
 
 
 def ghost_plan(comm: MPI.Comm, decomposition: SlabDecomposition, position: np.ndarray,
-               bound_radius: np.ndarray, reach: float) -> GhostPlan:
+               bound_radius: np.ndarray, reach: float,
+               destinations: tuple[np.ndarray, np.ndarray] | None = None) -> GhostPlan:
     """Plan the ghost layer from the owned bodies' positions (N, 3) and bounding radii:
-    each body goes to the slabs within its bounding radius + `reach` (ghost_destinations)."""
+    each body goes to the slabs within its bounding radius + `reach` (ghost_destinations,
+    or `destinations`, what it returned for these bodies)."""
     if decomposition.ranks != comm.size:
         raise ValueError(f"{decomposition.ranks} slabs for {comm.size} ranks")
-    rows, dest = ghost_destinations(decomposition, comm.rank,
-                                    position[:, decomposition.axis], bound_radius, reach)
+    if destinations is None:
+        destinations = ghost_destinations(decomposition, comm.rank,
+                                          position[:, decomposition.axis], bound_radius,
+                                          reach)
+    rows, dest = destinations
     send_counts = np.bincount(dest, minlength=comm.size).astype(np.int64)
     recv_counts = np.zeros_like(send_counts)
     comm.Alltoall(send_counts, recv_counts)
