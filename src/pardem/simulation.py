@@ -30,7 +30,7 @@ from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORP
 from pardem.contact.obb import NO_AXIS, rounded_separating_axis
 from pardem.contact.walls import wall_candidates
 from pardem.contact.warm_batch import solve_warm_batch
-from pardem.dynamics.integrator import predict_velocities, rotor_kinds
+from pardem.dynamics.integrator import owned_energies, predict_velocities, rotor_kinds
 from pardem.dynamics.rotation import quat_multiply
 from pardem.dynamics.timestep import choose_time_step, impact_speed_for_overlap
 from pardem.errors import InputError, RunError, RunStopped
@@ -767,39 +767,45 @@ class Simulation:
         (collective; each contact counted once, by the owner of its lower-id body)."""
         return self._energies()[1]
 
+    def _summed_state(self) -> np.ndarray:
+        """All ranks' [rows with a non-finite position or velocity, kinetic energy,
+        gravitational potential, the normal springs' elastic energy of the last
+        evaluation] (dynamics.integrator.owned_energies; collective, one Allreduce)."""
+        b = self.bodies
+        local = np.empty(4)
+        owned_energies(int(b.n_owned), b.position, b.velocity, b.quaternion,
+                       b.angular_momentum, b.inv_inertia, b.mass, self.gravity, local)
+        local[3] = self.stats.elastic_energy
+        return self.domain.sum(local)
+
     def _energies(self) -> tuple[float, float]:
         """(kinetic, mechanical) energy of all ranks: kinetic + gravity + the normal
         springs' elastic energy of the last evaluation. The tangential springs' is left
         out: it is never negative, so the mechanical energy of a passive system never
         exceeds its value at a moment when they hold none (the energy check's reference,
         taken at the set-up, where every spring is fresh). Collective."""
-        kinetic_local, potential_local = self._local_energies()
-        kinetic, potential, elastic = self.domain.sum(
-            np.array([kinetic_local, potential_local, self.stats.elastic_energy]))
+        _, kinetic, potential, elastic = self._summed_state()
         return float(kinetic), float(kinetic + potential + elastic)
-
-    def _local_energies(self) -> tuple[float, float]:
-        b = self.bodies
-        b.refresh_angular_velocity()
-        n = b.n_owned
-        potential = -float(np.sum(b.mass[:n] * (b.position[:n] @ self.gravity)))
-        return b.kinetic_energy(), potential
 
     def kinetic_energy(self) -> float:
         """Total kinetic energy of all ranks [J] (collective)."""
-        return float(self.domain.sum(np.array([self._local_energies()[0]]))[0])
+        return float(self._summed_state()[1])
 
     def check_health(self) -> None:
         """Stop the run (RunError, on every rank) on a non-finite state or on energy
-        gained in a passive system. Collective."""
+        gained in a passive system. Collective. Refreshes the bodies' angular velocities
+        (what the output and the tests read after step())."""
         b = self.bodies
         n = b.n_owned
-        finite = np.isfinite(b.position[:n]).all(axis=1) & np.isfinite(b.velocity[:n]).all(axis=1)
-        if self.domain.any(not finite.all()):
+        b.refresh_angular_velocity()
+        not_finite, kinetic, potential, elastic = self._summed_state()
+        if not_finite:
+            finite = (np.isfinite(b.position[:n]).all(axis=1)
+                      & np.isfinite(b.velocity[:n]).all(axis=1))
             bad = self.domain.gather_ids(b.id[:n][~finite][:10])[:10]
             raise RunError(f"blow-up at step {self.step_index} (t = {self.time:.6g} s): "
                            f"non-finite position or velocity of particle id(s) {bad}")
-        kinetic, energy = self._energies()
+        kinetic, energy = float(kinetic), float(kinetic + potential + elastic)
         self._peak_kinetic = max(self._peak_kinetic, kinetic)
         if self._reference_energy is None:  # a checkpoint from before the set-up's reference
             self._reference_energy = energy

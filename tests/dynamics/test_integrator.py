@@ -254,3 +254,39 @@ def test_tops_only_rotation_is_the_general_dispatch_bit_for_bit():
     # equal to half the kernels' tolerance: a top for the kernels, but not safely so
     near = np.array([2.0, 2.0 * (1.0 + 0.5 * SPHERICAL_TOP_TOLERANCE), 3.0])
     assert rotor_kinds(near[None, :]) is ANY_ROTOR
+
+
+def test_owned_energies_against_the_textbook_sums():
+    """owned_energies (the health check's one pass) against 1/2 m v^2 + 1/2 omega . L and
+    -m g . x computed with NumPy from world angular velocities, over the owned rows
+    only, and its count of rows with a non-finite position or velocity."""
+    from pardem.dynamics.integrator import owned_energies
+
+    rng = np.random.default_rng(7)
+    n, n_owned = 40, 31
+    position = rng.normal(size=(n, 3))
+    velocity = rng.normal(size=(n, 3))
+    quaternion = rng.normal(size=(n, 4))
+    quaternion /= np.linalg.norm(quaternion, axis=1)[:, None]
+    inv_inertia = rng.uniform(0.5, 2.0, size=(n, 3))
+    angular_momentum = rng.normal(size=(n, 3))
+    mass = rng.uniform(0.1, 3.0, size=n)
+    gravity = np.array([0.3, -1.0, -9.81])
+    omega = np.empty((n, 3))
+    angular_velocities(quaternion, angular_momentum, inv_inertia, omega)
+    owned = slice(0, n_owned)
+    kinetic = 0.5 * np.sum(mass[owned] * np.sum(velocity[owned] ** 2, axis=1)) + 0.5 * np.sum(
+        omega[owned] * angular_momentum[owned])
+    potential = -np.sum(mass[owned] * (position[owned] @ gravity))
+    out = np.empty(3)
+    owned_energies(n_owned, position, velocity, quaternion, angular_momentum, inv_inertia,
+                   mass, gravity, out)
+    assert out[0] == 0.0
+    assert out[1] == pytest.approx(kinetic, rel=1e-13)
+    assert out[2] == pytest.approx(potential, rel=1e-13)
+    position[3, 1] = np.nan
+    velocity[5, 0] = np.inf
+    velocity[n_owned + 2, 0] = np.nan  # a ghost row: not counted
+    owned_energies(n_owned, position, velocity, quaternion, angular_momentum, inv_inertia,
+                   mass, gravity, out)
+    assert out[0] == 2.0

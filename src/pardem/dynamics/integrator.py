@@ -27,6 +27,8 @@ moments: spheres, cube-like and a = b superquadrics) take their exact free flow 
 (rotate_top: rotate_spherical_top, spin_symmetric_top): fewer turns, no splitting
 error.
 """
+import math
+
 import numpy as np
 
 from pardem.jit import kernel
@@ -259,6 +261,37 @@ def rotational_energy(q, angular_momentum, inv_inertia):
                                          angular_momentum[2])
     return 0.5 * (l0 * l0 * inv_inertia[0] + l1 * l1 * inv_inertia[1]
                   + l2 * l2 * inv_inertia[2])
+
+
+@kernel
+def owned_energies(n_owned, position, velocity, quaternion, angular_momentum, inv_inertia,
+                   mass, gravity, out):
+    """Over rows 0..n_owned-1, in one pass: out[0] the number of rows whose position or
+    velocity is not finite, out[1] the kinetic energy sum(m v^2 / 2 + rotational_energy)
+    and out[2] the gravitational potential -sum(m g . x) [J]. The health check's
+    (Simulation.check_health, every CHECK_EVERY steps): its dozen NumPy calls over the
+    bodies cost about 0.1 ms on one rank and on two alike."""
+    not_finite = 0.0
+    kinetic = 0.0
+    potential = 0.0
+    for b in range(n_owned):
+        finite = True
+        speed2 = 0.0
+        height = 0.0
+        for d in range(3):
+            if not (math.isfinite(position[b, d]) and math.isfinite(velocity[b, d])):
+                finite = False
+            speed2 += velocity[b, d] * velocity[b, d]
+            height += position[b, d] * gravity[d]
+        if not finite:
+            not_finite += 1.0
+        kinetic += 0.5 * mass[b] * speed2 + rotational_energy(quaternion[b],
+                                                              angular_momentum[b],
+                                                              inv_inertia[b])
+        potential -= mass[b] * height
+    out[0] = not_finite
+    out[1] = kinetic
+    out[2] = potential
 
 
 @kernel
