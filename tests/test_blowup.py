@@ -60,6 +60,15 @@ def test_non_finite_state_stops_the_run_naming_the_particle():
         sim.check_health()
 
 
+def test_a_rebuild_with_a_non_finite_centre_stops_the_run_naming_the_particle():
+    """One rank: a body gone NaN does not ask for a rebuild itself, but another body can
+    before the next health check; the cell list must not see it."""
+    sim = Simulation(parse_scene(HEAD_ON.format(dt=1e-6, g=0.0, v=0.1)))
+    sim.bodies.position[0, 1] = np.nan
+    with pytest.raises(RunError, match=r"non-finite position of particle id\(s\) \[0\]"):
+        sim._rebuild()
+
+
 def test_energy_gained_without_input_stops_the_run():
     sim = Simulation(parse_scene(HEAD_ON.format(dt=1e-6, g=-9.81, v=0.1)))
     sim.check_health()  # reference energy

@@ -166,3 +166,27 @@ def test_sigterm_to_pardem_run_writes_a_checkpoint_and_exits_143(tmp_path):
     step = read_checkpoint(checkpoint_path_for(out)).step
     assert step > 0 and f"at step {step} " in stops[0]
     assert not out.exists() and Path(str(out) + ".partial").exists()
+
+
+def test_a_signal_during_the_set_up_stops_the_run_at_its_first_look(tmp_path):
+    """SIGUSR1 while the scene is still being read (before any compile or insertion; here
+    sent by the process to itself from inside load_scene): recorded, not fatal, and the
+    run stops at its first look at the signals with a checkpoint, exit 128 + 10."""
+    scene = tmp_path / "long.toml"
+    scene.write_text(POUR.format(steps=10_000_000))
+    out = tmp_path / "long.h5"
+    code = (
+        "import os, signal, sys\n"
+        "import pardem.cli.run as run\n"
+        "load = run.load_scene\n"
+        "def signalled(path):\n"
+        "    os.kill(os.getpid(), signal.SIGUSR1)\n"
+        "    return load(path)\n"
+        "run.load_scene = signalled\n"
+        "from pardem.cli import main\n"
+        f"sys.exit(main(['-q', 'run', {str(scene)!r}, '--out', {str(out)!r}]))\n")
+    result = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                            text=True, timeout=240)
+    assert result.returncode == 128 + signal.SIGUSR1, result.stderr
+    assert "stopped by SIGUSR1" in result.stderr and "Traceback" not in result.stderr
+    assert read_checkpoint(checkpoint_path_for(out)).step <= STOP_POLL_STEPS

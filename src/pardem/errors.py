@@ -47,3 +47,9 @@ class RunStopped(Exception):
         self.message = message
         self.exit_code = 128 + signal_number
         super().__init__(message)
+
+
+# pardem raises these on every rank together (an error found on one rank is agreed on
+# first), so collective clean-up may follow them; any other exception may be one rank's
+# alone (a bug), and only the abort (pardem.parallel.abort) may follow it.
+AGREED_ERRORS = (InputError, RunError, RunStopped)

@@ -75,6 +75,20 @@ def test_far_outlier_keeps_grid_small_and_exact():
     assert {(gid[a], gid[b]) for a, b in pairs} == brute_force_pairs(position, radius, gid, 200, 0.1)
 
 
+@pytest.mark.parametrize("far", [1e18, 1e200])
+def test_bodies_flung_beyond_any_grid_keep_the_list_exact(far):
+    """Outliers so far (a body at 1e20 m/s) that the product of the grid's dimensions
+    would overflow an int64: the grid is sized in float64 and stays exact."""
+    rng = np.random.default_rng(6)
+    position, radius, gid = random_bodies(rng, 200, box=4.0)
+    position[0] = [-far, 0.0, 0.0]
+    position[1] = [far, far, -far]
+    pairs = find_body_pairs(position, radius, gid, 200, 0.1)
+    with np.errstate(over="ignore"):  # the reference's distances to them are inf
+        expected = brute_force_pairs(position, radius, gid, 200, 0.1)
+    assert {(gid[a], gid[b]) for a, b in pairs} == expected
+
+
 def test_pair_list_invariant_under_row_permutation():
     rng = np.random.default_rng(3)
     n = 500

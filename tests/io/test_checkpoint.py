@@ -265,14 +265,17 @@ def test_a_restart_never_replaces_an_existing_output(tmp_path, capsys):
     write_checkpoint(tmp_path / "bed.restart.h5", sim)
     earlier = tmp_path / "bed.h5"
     earlier.write_bytes(b"the frames before the checkpoint")
-    for out in (earlier, tmp_path / "bed.restart.h5"):
-        before = out.read_bytes()
+    stopped = tmp_path / "stopped.h5.partial"  # the frames of a run a signal stopped
+    stopped.write_bytes(b"the frames before the stop")
+    for out, existing in ((earlier, earlier), (tmp_path / "bed.restart.h5",) * 2,
+                          (tmp_path / "stopped.h5", stopped)):
+        before = existing.read_bytes()
         assert main(["-q", "run", str(scene_file), "--restart",
                      str(tmp_path / "bed.restart.h5"), "--out", str(out)]) == 2
         assert capsys.readouterr().err == (
-            f"{out}: exists; a restart writes only the frames after the checkpoint and "
+            f"{existing}: exists; a restart writes only the frames after the checkpoint and "
             "would replace it: name a new file with --out\n")
-        assert out.read_bytes() == before
+        assert existing.read_bytes() == before
     assert main(["-q", "run", str(scene_file), "--restart", str(tmp_path / "bed.restart.h5"),
                  "--out", str(tmp_path / "more.h5")]) == 0
     with open_output(tmp_path / "more.h5") as output:
@@ -364,6 +367,36 @@ def test_shape_volumes_match_within_roundoff_not_bit_for_bit(tmp_path):
         file.attrs["shape_volume"] = volume * (1.0 + 1e-6)
     with pytest.raises(InputError, match="the checkpoint's shapes differ from the scene's"):
         Simulation.from_checkpoint(scene, read_checkpoint(path))
+
+
+def test_a_restart_refuses_shapes_of_other_geometry_and_other_densities(tmp_path):
+    """The same shape names and volumes, but an element posed otherwise (semi-axes
+    swapped: the volume stays) or the material's density changed: the checkpoint's bodies
+    would not fit the scene's shapes or masses, so the restart is bad input naming the
+    key. A changed stiffness restarts (the contact laws' parameters may change)."""
+    from pardem.errors import InputError
+    from pardem.scene import (TABLE1_DENSITY, TABLE1_POISSON_RATIO,
+                              TABLE1_YOUNGS_MODULUS)
+
+    path = tmp_path / "bed.restart.h5"
+    write_checkpoint(path, Simulation(parse_scene(BED)))
+    checkpoint = read_checkpoint(path)
+    swapped = BED.replace("semi_axes = [1.0, 1.0, 1.5]", "semi_axes = [1.0, 1.5, 1.0]")
+    with pytest.raises(InputError) as caught:
+        Simulation.from_checkpoint(parse_scene(swapped), checkpoint)
+    assert caught.value.key == "shapes.grain"
+    assert "other elements than the scene's" in caught.value.message
+
+    def material(density, youngs_modulus=TABLE1_YOUNGS_MODULUS):
+        return BED + (f"[materials.default]\ndensity = {density!r}\n"
+                      f"youngs_modulus = {youngs_modulus!r}\n"
+                      f"poisson_ratio = {TABLE1_POISSON_RATIO!r}\n")
+
+    with pytest.raises(InputError) as caught:
+        Simulation.from_checkpoint(parse_scene(material(TABLE1_DENSITY * 1.04)), checkpoint)
+    assert caught.value.key == "materials.default.density"
+    Simulation.from_checkpoint(parse_scene(material(TABLE1_DENSITY, 2.0 * TABLE1_YOUNGS_MODULUS)),
+                               checkpoint)
 
 
 def test_a_version_1_checkpoint_restarts_without_warm_start_rates(tmp_path):

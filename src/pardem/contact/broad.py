@@ -57,14 +57,20 @@ def _build_cells(position, cell_edge, max_cells_per_body):
             hi[d] = max(hi[d], position[i, d])
     edge = cell_edge
     dims = np.empty(3, dtype=np.int64)
+    limit = max_cells_per_body * n + 64
     while True:
-        total = 1
+        # counted in float64 first: bodies flung far apart (1e20 m/s) would overflow
+        # an int64 product of the dimensions
+        cells = 1.0
         for d in range(3):
-            dims[d] = np.int64((hi[d] - lo[d]) / edge) + 1
-            total *= dims[d]
-        if total <= max_cells_per_body * n + 64:
+            cells *= np.floor((hi[d] - lo[d]) / edge) + 1.0
+        if cells <= limit:
             break
         edge *= 1.25
+    total = 1
+    for d in range(3):
+        dims[d] = np.int64((hi[d] - lo[d]) / edge) + 1
+        total *= dims[d]
     cell_of_row = np.empty(n, dtype=np.int64)
     counts = np.zeros(total + 1, dtype=np.int64)
     for i in range(n):

@@ -23,7 +23,7 @@ import numpy as np
 import pardem
 from pardem.bodies import STATE_ARRAYS
 from pardem.contact.history import N_FLOAT, N_INT, ContactHistory
-from pardem.errors import InputError, RunError
+from pardem.errors import AGREED_ERRORS, InputError, RunError
 from pardem.io.collective import write_rows_collective
 
 if TYPE_CHECKING:
@@ -120,39 +120,16 @@ def write_checkpoint(path: str | Path, sim: Simulation) -> None:
     totals = counts.sum(axis=0)
     failures = int(sim.domain.sum(np.array([float(sim.stats.total_solver_failures)]))[0])
     options = {"driver": "mpio", "comm": comm} if comm is not None else {}
-    with h5py.File(tmp, "w", **options) as file:
-        attrs = file.attrs
-        attrs["format"] = FORMAT
-        attrs["format_version"] = np.int64(FORMAT_VERSION)
-        attrs["pardem_version"] = pardem.__version__
-        attrs["scene"] = sim.scene.text
-        attrs["ranks"] = np.int64(sim.domain.ranks)
-        attrs["step"] = np.int64(sim.step_index)
-        attrs["time"] = np.float64(sim.time)
-        attrs["dt"] = np.float64(sim.dt)
-        attrs["slab_bounds"] = np.asarray(sim.domain.slab_bounds, dtype=np.float64)
-        attrs["axis"] = np.int64(sim.domain.axis)
-        attrs["solver_failures"] = np.int64(failures)
-        attrs["rebuilds"] = np.int64(sim.stats.rebuilds)
-        attrs["peak_kinetic"] = np.float64(sim._peak_kinetic)
-        # NaN: no reference energy yet (the first health check sets it)
-        attrs["reference_energy"] = np.float64(
-            np.nan if sim._reference_energy is None else sim._reference_energy)
-        attrs["shape_names"] = np.array([name.encode() for name in sim.shape_names])
-        attrs["shape_volume"] = np.asarray(sim.table.shape_volume, dtype=np.float64)
-        attrs["material_names"] = np.array([name.encode() for name in sim.material_names])
-        attrs["wall_count"] = np.int64(len(sim.walls))
-        for column, group in enumerate(blocks):
-            columns = BODY_COLUMNS if group == "bodies" else HISTORY_COLUMNS
-            for name, rows in blocks[group].items():
-                dtype, trailing = columns[name]
-                dataset = file.create_dataset(f"{group}/{name}", (int(totals[column]),) + trailing,
-                                              dtype=dtype, fill_time="never")
-                rows = np.ascontiguousarray(rows, dtype=dtype)
-                if comm is None:
-                    dataset[...] = rows
-                elif totals[column]:  # all ranks agree on the total: none skips alone
-                    write_rows_collective(dataset, int(starts[column]), rows)
+    file = h5py.File(tmp, "w", **options)
+    try:
+        _write_checkpoint_file(file, sim, blocks, starts, totals, failures, comm)
+    except BaseException as exc:
+        # closing is collective: after an error only this rank may have met (a bug),
+        # the others may be waiting elsewhere; the abort that follows ends the job
+        if comm is None or comm.size == 1 or isinstance(exc, AGREED_ERRORS):
+            file.close()
+        raise
+    file.close()
     problem = ""
     if rank == 0:
         try:
@@ -163,6 +140,43 @@ def write_checkpoint(path: str | Path, sim: Simulation) -> None:
         problem = comm.bcast(problem, root=0)
     if problem:
         raise RunError(problem)
+
+
+def _write_checkpoint_file(file, sim: Simulation, blocks: dict, starts: np.ndarray,
+                           totals: np.ndarray, failures: int, comm) -> None:
+    """The checkpoint's attributes and datasets into the open `file` (collective)."""
+    attrs = file.attrs
+    attrs["format"] = FORMAT
+    attrs["format_version"] = np.int64(FORMAT_VERSION)
+    attrs["pardem_version"] = pardem.__version__
+    attrs["scene"] = sim.scene.text
+    attrs["ranks"] = np.int64(sim.domain.ranks)
+    attrs["step"] = np.int64(sim.step_index)
+    attrs["time"] = np.float64(sim.time)
+    attrs["dt"] = np.float64(sim.dt)
+    attrs["slab_bounds"] = np.asarray(sim.domain.slab_bounds, dtype=np.float64)
+    attrs["axis"] = np.int64(sim.domain.axis)
+    attrs["solver_failures"] = np.int64(failures)
+    attrs["rebuilds"] = np.int64(sim.stats.rebuilds)
+    attrs["peak_kinetic"] = np.float64(sim._peak_kinetic)
+    # NaN: no reference energy yet (the first health check sets it)
+    attrs["reference_energy"] = np.float64(
+        np.nan if sim._reference_energy is None else sim._reference_energy)
+    attrs["shape_names"] = np.array([name.encode() for name in sim.shape_names])
+    attrs["shape_volume"] = np.asarray(sim.table.shape_volume, dtype=np.float64)
+    attrs["material_names"] = np.array([name.encode() for name in sim.material_names])
+    attrs["wall_count"] = np.int64(len(sim.walls))
+    for column, group in enumerate(blocks):
+        columns = BODY_COLUMNS if group == "bodies" else HISTORY_COLUMNS
+        for name, rows in blocks[group].items():
+            dtype, trailing = columns[name]
+            dataset = file.create_dataset(f"{group}/{name}", (int(totals[column]),) + trailing,
+                                          dtype=dtype, fill_time="never")
+            rows = np.ascontiguousarray(rows, dtype=dtype)
+            if comm is None:
+                dataset[...] = rows
+            elif totals[column]:  # all ranks agree on the total: none skips alone
+                write_rows_collective(dataset, int(starts[column]), rows)
 
 
 def _publish(tmp: Path, path: Path) -> None:
