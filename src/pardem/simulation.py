@@ -1008,12 +1008,12 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
     started = time.perf_counter()
     if restart is not None:
         checkpoint = read_checkpoint(restart)
-        held = len(checkpoint.bodies["id"])
+        sim = Simulation.from_checkpoint(scene, checkpoint, comm=comm, notify=say)
+        held = len(checkpoint.bodies["id"])  # told once the checkpoint is known to fit
         if held != scene.particle_count and console is not None:
             console.warn(f"{restart}: bodies: warning: the checkpoint holds {held} bodies, the "
                          f"scene's particles and inserts {scene.particle_count}; the run goes on "
                          f"with the checkpoint's (a restart takes its bodies from there)")
-        sim = Simulation.from_checkpoint(scene, checkpoint, comm=comm, notify=say)
         say(f"pardem: restarting from {restart} at step {sim.step_index} "
             f"(t = {sim.time:.6g} s)")
     else:

@@ -43,17 +43,22 @@ def test_a_user_can_have_open_mpis_help_messages_back():
 
 
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
-def test_bad_input_on_two_ranks_is_still_one_line(tmp_path):
-    """Rank 0's line and nothing else: no MPI_ABORT banner after it (exit 2 still)."""
+@pytest.mark.parametrize("arguments, line", [
+    ([], "{scene}: simulation.bogus: "),                        # bad scene
+    (["--bogus-flag"], "pardem: unrecognized arguments: --bogus-flag"),  # usage error
+])
+def test_bad_input_on_two_ranks_is_still_one_line(tmp_path, arguments, line):
+    """Rank 0's line and nothing else: not one a rank, no MPI_ABORT banner after it
+    (exit 2 still)."""
     if "OMPI_COMM_WORLD_SIZE" in os.environ:
         pytest.skip("spawns its own mpirun; run from the serial suite")
     scene = tmp_path / "bad.toml"
     scene.write_text("[simulation]\nsteps = 10\nbogus = 1\n")
     env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_"))}
     out = subprocess.run([str(REPO / "scripts" / "mpirun"), "-n", "2", sys.executable, "-m",
-                          "pardem", "run", str(scene)],
+                          "pardem", "run", str(scene), *arguments],
                          env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
-    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    lines = [text for text in out.stderr.splitlines() if text.strip()]
     assert len(lines) == 1, out.stderr
-    assert lines[0].startswith(f"{scene}: simulation.bogus: ")
+    assert lines[0].startswith(line.format(scene=scene))

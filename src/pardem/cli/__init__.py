@@ -20,7 +20,11 @@ class _OneLineParser(argparse.ArgumentParser):
     """A usage error is bad input: one line, exit 2 (argparse's default is two lines)."""
 
     def error(self, message: str) -> NoReturn:
-        sys.stderr.write(f"{self.prog}: {message} (see {self.prog} --help)\n")
+        line = f"{self.prog}: {message} (see {self.prog} --help)"
+        from pardem.parallel.abort import abort_all_ranks
+
+        abort_all_ranks(line, 2)  # under MPI: printed once, every rank ended (no banner)
+        sys.stderr.write(line + "\n")
         raise SystemExit(2)
 
 
