@@ -109,6 +109,16 @@ def test_a_stopped_run_checkpoints_and_its_restart_ends_as_the_whole_run(tmp_pat
     whole, rest = _last_frame(tmp_path / "whole.h5"), _last_frame(tmp_path / "rest.h5")
     for name, values in whole.items():
         np.testing.assert_array_equal(rest[name], values, err_msg=name)
+    # step 600 is a frame's: the stopped run wrote it, the restart the ones after it, so
+    # the two files hold every frame of the whole run once
+    import h5py
+
+    frames = {}
+    for path in (Path(str(out) + ".partial"), tmp_path / "rest.h5", tmp_path / "whole.h5"):
+        with h5py.File(path, "r") as file:
+            frames[path.name] = sorted(file["frames"])
+    assert frames["stopped.h5.partial"][-1] == "000000600"
+    assert frames["stopped.h5.partial"] + frames["rest.h5"] == frames["whole.h5"]
 
 
 def test_without_stop_requests_a_run_stops_only_at_its_frames(tmp_path):

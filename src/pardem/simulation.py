@@ -1078,6 +1078,8 @@ def run(scene: Scene, out: str, restart: str | None = None, console=None,
             sim.step(stretch)
             if stops is not None and (number := stops.agreed(
                     sim.domain, (time.perf_counter() - stretch_started) / stretch)):
+                if sim.step_index % output_every == 0 or sim.step_index == steps:
+                    write(writer)  # this step's frame: the restart writes only later ones
                 write_checkpoint(checkpoint_path, sim)
                 raise RunStopped(
                     f"pardem: stopped by {signal_name(number)} at step {sim.step_index} "

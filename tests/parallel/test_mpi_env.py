@@ -43,11 +43,12 @@ def test_a_user_can_have_open_mpis_help_messages_back():
 
 
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
-@pytest.mark.parametrize("arguments, line", [
-    ([], "{scene}: simulation.bogus: "),                        # bad scene
-    (["--bogus-flag"], "pardem: unrecognized arguments: --bogus-flag"),  # usage error
+@pytest.mark.parametrize("ranks, arguments, line", [
+    (2, [], "{scene}: simulation.bogus: "),                        # bad scene
+    (2, ["--bogus-flag"], "pardem: unrecognized arguments: --bogus-flag"),  # usage error
+    (1, [], "{scene}: simulation.bogus: "),  # mpirun -n 1: no "non-zero exit" banner
 ])
-def test_bad_input_on_two_ranks_is_still_one_line(tmp_path, arguments, line):
+def test_bad_input_on_two_ranks_is_still_one_line(tmp_path, ranks, arguments, line):
     """Rank 0's line and nothing else: not one a rank, no MPI_ABORT banner after it
     (exit 2 still)."""
     if "OMPI_COMM_WORLD_SIZE" in os.environ:
@@ -55,8 +56,8 @@ def test_bad_input_on_two_ranks_is_still_one_line(tmp_path, arguments, line):
     scene = tmp_path / "bad.toml"
     scene.write_text("[simulation]\nsteps = 10\nbogus = 1\n")
     env = {k: v for k, v in os.environ.items() if not k.startswith(("OMPI_", "PMIX_"))}
-    out = subprocess.run([str(REPO / "scripts" / "mpirun"), "-n", "2", sys.executable, "-m",
-                          "pardem", "run", str(scene), *arguments],
+    out = subprocess.run([str(REPO / "scripts" / "mpirun"), "-n", str(ranks), sys.executable,
+                          "-m", "pardem", "run", str(scene), *arguments],
                          env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
     lines = [text for text in out.stderr.splitlines() if text.strip()]

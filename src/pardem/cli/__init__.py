@@ -127,9 +127,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(console, str(exc), InputError.exit_code)
     except RunError as exc:
         return _fail(console, exc.message, RunError.exit_code)
-    except RunStopped as exc:  # every rank stops after the same step: no abort
-        console.error(exc.message)
-        return exc.exit_code
+    except RunStopped as exc:  # every rank stops after the same step, files closed
+        return _fail(console, exc.message, exc.exit_code)  # the abort: no mpirun banner
     except KeyboardInterrupt:
         return _fail(console, "pardem: interrupted", 130)
     except Exception:  # a bug: keep the traceback, but never leave other ranks waiting
@@ -141,9 +140,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _fail(console: Console, message: str, exit_code: int) -> int:
     """Report a failure; under MPI end every rank, since the others may be waiting."""
-    from pardem.parallel.abort import abort_all_ranks, world_size
+    from pardem.parallel.abort import abort_all_ranks
 
-    if world_size() > 1:
-        abort_all_ranks(message, exit_code)
+    abort_all_ranks(message, exit_code)  # returns only outside an MPI launch
     console.error(message)
     return exit_code

@@ -26,8 +26,11 @@ def world_size() -> int:
 
 
 def abort_all_ranks(message: str, exit_code: int) -> None:
-    """Print `message` and abort the MPI job with `exit_code` (returns only with 1 rank)."""
-    if world_size() <= 1:
+    """Print `message` and abort the MPI job with `exit_code` (returns only outside an
+    MPI launch). Under `mpirun -n 1` too: a plain non-zero exit there gets mpirun's
+    "non-zero exit code" banner after the message, an abort nothing (pardem sets
+    Open MPI's quiet mode, parallel.mpi_env)."""
+    if not launched_under_mpi():
         return
     from mpi4py import MPI
 
