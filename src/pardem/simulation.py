@@ -43,7 +43,7 @@ from pardem.forces.sweep import (STAT_BATCHED, STAT_CONTACTS, STAT_ELASTIC_ENERG
 from pardem.insertion import InsertionFailed, insert_bodies
 from pardem.parallel.domain import Domain
 from pardem.parallel.slabs import SlabDecomposition, domain_extent, halo_width
-from pardem.scene import Scene, parse_scene
+from pardem.scene import Scene
 from pardem.shapes.quaternion import quaternion_to_matrix
 from pardem.shapes.table import ShapeTable, kernel_array
 from pardem.stepping import (START_FINISH, START_FORCES, START_NEW, START_UNPACK,
@@ -251,7 +251,7 @@ class Simulation:
             sim._set_up(scene, checkpoint.dt)
             checkpoint.check_matches(sim.shape_names, sim.table.shape_volume,
                                      sim.material_names, len(sim.walls))
-            sim._refuse_changed_bodies(checkpoint)
+            checkpoint.check_bodies_fit(sim.shape_names, sim.table, scene.materials)
             helper = sim._start_compile_ahead(comm, notify, helper)
             sim._restore(scene, checkpoint, comm)
         except BaseException:
@@ -261,38 +261,6 @@ class Simulation:
         if helper:
             helper.close()
         return sim
-
-    def _refuse_changed_bodies(self, checkpoint: Checkpoint) -> None:
-        """InputError when the restarting scene gives a shape another geometry or a
-        material another density than the checkpoint's own scene: the bodies' poses,
-        masses and moments come from the checkpoint and would not fit (a shape whose
-        element moved but kept its volume passes Checkpoint.check_matches). The contact
-        laws' parameters (stiffness, friction, restitution, walls' places) may change."""
-        try:
-            before = parse_scene(checkpoint.scene_text, checkpoint.file)
-        except InputError:  # a scene an older pardem took: check_matches' test alone
-            return
-        old_table = ShapeTable.from_shapes([spec.shape for spec in before.shapes.values()])
-        for name, now, then in zip(self.shape_names, np.split(
-                self._shape_geometry(self.table), self.table.shape_elem_start[1:-1]),
-                np.split(self._shape_geometry(old_table), old_table.shape_elem_start[1:-1])):
-            if now.shape != then.shape or not np.allclose(now, then, rtol=1e-12,
-                                                          atol=1e-15):
-                raise InputError(checkpoint.file, f"shapes.{name}", "the checkpoint's "
-                                 "shape has other elements than the scene's (the bodies "
-                                 "are posed for the checkpoint's)")
-        for name, material in self.scene.materials.items():
-            old_material = before.materials.get(name)
-            if old_material is not None and old_material.density != material.density:
-                raise InputError(checkpoint.file, f"materials.{name}.density",
-                                 f"{material.density:g} in the scene, "
-                                 f"{old_material.density:g} in the checkpoint, whose bodies "
-                                 f"keep their masses")
-
-    @staticmethod
-    def _shape_geometry(table: ShapeTable) -> np.ndarray:
-        """(E, 15): each element's parameters, offset and orientation, rows by shape."""
-        return np.column_stack([table.elem_params, table.elem_offset, table.elem_quat])
 
     def _restore(self, scene: Scene, checkpoint: Checkpoint, comm) -> None:
         """from_checkpoint after the set-up and the match check: domain, bodies,
@@ -830,11 +798,13 @@ class Simulation:
         """One rank, at a rebuild: a non-finite centre stops the run here, before the
         cell list (a body that went NaN triggers no rebuild itself, but another body
         may before the next health check)."""
-        position = self.bodies.position
-        if not np.isfinite(position).all():
-            bad = self.bodies.id[~np.isfinite(position).all(axis=1)][:10].tolist()
-            raise RunError(f"blow-up at step {self.step_index} (t = {self.time:.6g} s): "
-                           f"non-finite position of particle id(s) {bad}")
+        finite = np.isfinite(self.bodies.position).all(axis=1)
+        if not finite.all():
+            raise self._non_finite_error("position", self.bodies.id[~finite][:10].tolist())
+
+    def _non_finite_error(self, what: str, ids: list[int]) -> RunError:
+        return RunError(f"blow-up at step {self.step_index} (t = {self.time:.6g} s): "
+                        f"non-finite {what} of particle id(s) {ids}")
 
     def check_health(self) -> None:
         """Stop the run (RunError, on every rank) on a non-finite state or on energy
@@ -847,9 +817,8 @@ class Simulation:
         if not_finite:
             finite = (np.isfinite(b.position[:n]).all(axis=1)
                       & np.isfinite(b.velocity[:n]).all(axis=1))
-            bad = self.domain.gather_ids(b.id[:n][~finite][:10])[:10]
-            raise RunError(f"blow-up at step {self.step_index} (t = {self.time:.6g} s): "
-                           f"non-finite position or velocity of particle id(s) {bad}")
+            raise self._non_finite_error(
+                "position or velocity", self.domain.gather_ids(b.id[:n][~finite][:10])[:10])
         kinetic, energy = float(kinetic), float(kinetic + potential + elastic)
         self._peak_kinetic = max(self._peak_kinetic, kinetic)
         if self._reference_energy is None:  # a checkpoint from before the set-up's reference

@@ -128,7 +128,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RunError as exc:
         return _fail(console, exc.message, RunError.exit_code)
     except RunStopped as exc:  # every rank stops after the same step, files closed
-        return _fail(console, exc.message, exc.exit_code)  # the abort: no mpirun banner
+        return _fail(console, exc.message, exc.exit_code)
     except KeyboardInterrupt:
         return _fail(console, "pardem: interrupted", 130)
     except Exception:  # a bug: keep the traceback, but never leave other ranks waiting
@@ -139,7 +139,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _fail(console: Console, message: str, exit_code: int) -> int:
-    """Report a failure; under MPI end every rank, since the others may be waiting."""
+    """Report a failure or a stop; under MPI end every rank (the others may be waiting;
+    and an abort, unlike a non-zero exit, gets no mpirun banner)."""
     from pardem.parallel.abort import abort_all_ranks
 
     abort_all_ranks(message, exit_code)  # returns only outside an MPI launch

@@ -15,7 +15,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Mapping
 
 import h5py
 import numpy as np
@@ -23,10 +23,12 @@ import numpy as np
 import pardem
 from pardem.bodies import STATE_ARRAYS
 from pardem.contact.history import N_FLOAT, N_INT, ContactHistory
-from pardem.errors import AGREED_ERRORS, InputError, RunError
-from pardem.io.collective import write_rows_collective
+from pardem.errors import InputError, RunError
+from pardem.io.collective import collective_file, write_rows_collective
 
 if TYPE_CHECKING:
+    from pardem.scene import Material
+    from pardem.shapes.table import ShapeTable
     from pardem.simulation import Simulation
 
 FORMAT = "pardem-checkpoint"
@@ -99,6 +101,43 @@ class Checkpoint:
             raise InputError(self.file, "walls", f"the checkpoint has {self.wall_count} walls, "
                              f"the scene {wall_count}")
 
+    def check_bodies_fit(self, shape_names: list[str], table: ShapeTable,
+                         materials: Mapping[str, Material]) -> None:
+        """InputError unless the restarting scene's shapes have the elements (sizes,
+        blockiness, offsets, orientations) and its materials the densities of the
+        checkpoint's own scene: the bodies' poses, masses and moments come from the
+        checkpoint and fit only those (a shape whose element moved but kept its volume
+        passes check_matches). The contact laws' parameters and the walls' places may
+        change. A scene text this pardem no longer reads leaves check_matches alone."""
+        from pardem.scene import parse_scene
+        from pardem.shapes.table import ShapeTable
+
+        try:
+            before = parse_scene(self.scene_text, self.file)
+        except InputError:
+            return
+        then_table = ShapeTable.from_shapes([spec.shape for spec in before.shapes.values()])
+        now, then = (np.split(_element_geometry(t), t.shape_elem_start[1:-1])
+                     for t in (table, then_table))
+        for name, elements, elements_then in zip(shape_names, now, then):
+            if elements.shape != elements_then.shape or not np.allclose(
+                    elements, elements_then, rtol=1e-12, atol=1e-15):
+                raise InputError(self.file, f"shapes.{name}", "the checkpoint's shape has "
+                                 "other elements than the scene's (the bodies are posed "
+                                 "for the checkpoint's)")
+        for name, material in materials.items():
+            material_then = before.materials.get(name)
+            if material_then is not None and material_then.density != material.density:
+                raise InputError(self.file, f"materials.{name}.density",
+                                 f"{material.density:g} in the scene, "
+                                 f"{material_then.density:g} in the checkpoint, whose "
+                                 f"bodies keep their masses")
+
+
+def _element_geometry(table: ShapeTable) -> np.ndarray:
+    """(E, 15): each element's parameters, offset and orientation, rows by shape."""
+    return np.column_stack([table.elem_params, table.elem_offset, table.elem_quat])
+
 
 # ---------------------------------------------------------------------- writing
 
@@ -119,17 +158,39 @@ def write_checkpoint(path: str | Path, sim: Simulation) -> None:
     starts = counts[:rank].sum(axis=0)
     totals = counts.sum(axis=0)
     failures = int(sim.domain.sum(np.array([float(sim.stats.total_solver_failures)]))[0])
-    options = {"driver": "mpio", "comm": comm} if comm is not None else {}
-    file = h5py.File(tmp, "w", **options)
-    try:
-        _write_checkpoint_file(file, sim, blocks, starts, totals, failures, comm)
-    except BaseException as exc:
-        # closing is collective: after an error only this rank may have met (a bug),
-        # the others may be waiting elsewhere; the abort that follows ends the job
-        if comm is None or comm.size == 1 or isinstance(exc, AGREED_ERRORS):
-            file.close()
-        raise
-    file.close()
+    with collective_file(tmp, comm) as file:
+        attrs = file.attrs
+        attrs["format"] = FORMAT
+        attrs["format_version"] = np.int64(FORMAT_VERSION)
+        attrs["pardem_version"] = pardem.__version__
+        attrs["scene"] = sim.scene.text
+        attrs["ranks"] = np.int64(sim.domain.ranks)
+        attrs["step"] = np.int64(sim.step_index)
+        attrs["time"] = np.float64(sim.time)
+        attrs["dt"] = np.float64(sim.dt)
+        attrs["slab_bounds"] = np.asarray(sim.domain.slab_bounds, dtype=np.float64)
+        attrs["axis"] = np.int64(sim.domain.axis)
+        attrs["solver_failures"] = np.int64(failures)
+        attrs["rebuilds"] = np.int64(sim.stats.rebuilds)
+        attrs["peak_kinetic"] = np.float64(sim._peak_kinetic)
+        # NaN: no reference energy yet (the first health check sets it)
+        attrs["reference_energy"] = np.float64(
+            np.nan if sim._reference_energy is None else sim._reference_energy)
+        attrs["shape_names"] = np.array([name.encode() for name in sim.shape_names])
+        attrs["shape_volume"] = np.asarray(sim.table.shape_volume, dtype=np.float64)
+        attrs["material_names"] = np.array([name.encode() for name in sim.material_names])
+        attrs["wall_count"] = np.int64(len(sim.walls))
+        for column, group in enumerate(blocks):
+            columns = BODY_COLUMNS if group == "bodies" else HISTORY_COLUMNS
+            for name, rows in blocks[group].items():
+                dtype, trailing = columns[name]
+                dataset = file.create_dataset(f"{group}/{name}", (int(totals[column]),) + trailing,
+                                              dtype=dtype, fill_time="never")
+                rows = np.ascontiguousarray(rows, dtype=dtype)
+                if comm is None:
+                    dataset[...] = rows
+                elif totals[column]:  # all ranks agree on the total: none skips alone
+                    write_rows_collective(dataset, int(starts[column]), rows)
     problem = ""
     if rank == 0:
         try:
@@ -140,43 +201,6 @@ def write_checkpoint(path: str | Path, sim: Simulation) -> None:
         problem = comm.bcast(problem, root=0)
     if problem:
         raise RunError(problem)
-
-
-def _write_checkpoint_file(file, sim: Simulation, blocks: dict, starts: np.ndarray,
-                           totals: np.ndarray, failures: int, comm) -> None:
-    """The checkpoint's attributes and datasets into the open `file` (collective)."""
-    attrs = file.attrs
-    attrs["format"] = FORMAT
-    attrs["format_version"] = np.int64(FORMAT_VERSION)
-    attrs["pardem_version"] = pardem.__version__
-    attrs["scene"] = sim.scene.text
-    attrs["ranks"] = np.int64(sim.domain.ranks)
-    attrs["step"] = np.int64(sim.step_index)
-    attrs["time"] = np.float64(sim.time)
-    attrs["dt"] = np.float64(sim.dt)
-    attrs["slab_bounds"] = np.asarray(sim.domain.slab_bounds, dtype=np.float64)
-    attrs["axis"] = np.int64(sim.domain.axis)
-    attrs["solver_failures"] = np.int64(failures)
-    attrs["rebuilds"] = np.int64(sim.stats.rebuilds)
-    attrs["peak_kinetic"] = np.float64(sim._peak_kinetic)
-    # NaN: no reference energy yet (the first health check sets it)
-    attrs["reference_energy"] = np.float64(
-        np.nan if sim._reference_energy is None else sim._reference_energy)
-    attrs["shape_names"] = np.array([name.encode() for name in sim.shape_names])
-    attrs["shape_volume"] = np.asarray(sim.table.shape_volume, dtype=np.float64)
-    attrs["material_names"] = np.array([name.encode() for name in sim.material_names])
-    attrs["wall_count"] = np.int64(len(sim.walls))
-    for column, group in enumerate(blocks):
-        columns = BODY_COLUMNS if group == "bodies" else HISTORY_COLUMNS
-        for name, rows in blocks[group].items():
-            dtype, trailing = columns[name]
-            dataset = file.create_dataset(f"{group}/{name}", (int(totals[column]),) + trailing,
-                                          dtype=dtype, fill_time="never")
-            rows = np.ascontiguousarray(rows, dtype=dtype)
-            if comm is None:
-                dataset[...] = rows
-            elif totals[column]:  # all ranks agree on the total: none skips alone
-                write_rows_collective(dataset, int(starts[column]), rows)
 
 
 def _publish(tmp: Path, path: Path) -> None:

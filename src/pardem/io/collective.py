@@ -1,4 +1,5 @@
-"""Collective row writes into one HDF5 dataset from every rank.
+"""Collective row writes into one HDF5 dataset from every rank, and closing such a file
+after an error.
 
 h5py's high-level ``dset[a:b] = rows`` returns early, without calling H5Dwrite, when the
 selection is empty.  In a collective transfer every rank must take part, so a rank that
@@ -8,8 +9,38 @@ write, so the collective call is made on every rank.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
 import h5py
 import numpy as np
+
+from pardem.errors import AGREED_ERRORS
+
+
+def may_close_after(error: BaseException, comm) -> bool:
+    """Whether a file open on `comm`'s ranks may be closed, a collective call, after
+    `error`: on one rank, or after an error pardem raises on every rank together
+    (AGREED_ERRORS). Any other exception only this rank may have met (a bug): the others
+    may wait elsewhere, so the file stays open for the abort that follows
+    (pardem.parallel.abort) to end the job."""
+    return comm is None or comm.size == 1 or isinstance(error, AGREED_ERRORS)
+
+
+@contextmanager
+def collective_file(path: str | Path, comm) -> Iterator[h5py.File]:
+    """A new HDF5 file written by `comm`'s ranks (MPI-IO; a serial file without comm),
+    closed on leaving unless may_close_after forbids it."""
+    options = {"driver": "mpio", "comm": comm} if comm is not None else {}
+    file = h5py.File(path, "w", **options)
+    try:
+        yield file
+    except BaseException as error:
+        if may_close_after(error, comm):
+            file.close()
+        raise
+    file.close()
 
 
 def write_rows_collective(dataset: h5py.Dataset, start: int, rows: np.ndarray) -> None:

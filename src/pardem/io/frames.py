@@ -36,8 +36,7 @@ import h5py
 import numpy as np
 
 import pardem
-from pardem.errors import AGREED_ERRORS
-from pardem.io.collective import write_rows_collective
+from pardem.io.collective import may_close_after, write_rows_collective
 from pardem.io.paths import partial_path_for, xdmf_path_for
 from pardem.scene import Scene, ShapeSpec
 from pardem.shapes import PolySuperquadric, Superquadric
@@ -260,11 +259,8 @@ class FrameWriter:
     def __exit__(self, exc_type, exc, traceback) -> None:
         if exc_type is None:
             self.close()
-        elif issubclass(exc_type, AGREED_ERRORS) or self.comm.size == 1:
+        elif may_close_after(exc, self.comm):  # else left open (still .partial)
             self.abandon()
-        # else: an error only this rank may have met (a bug); closing is collective and
-        # the others may be waiting elsewhere, so the file stays open (still .partial)
-        # for the abort that follows (pardem.parallel.abort) to end the job
 
 
 def _glyph_table(table: ShapeTable) -> np.ndarray:

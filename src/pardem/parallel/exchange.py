@@ -298,7 +298,7 @@ class GhostPlan:
     def sends(self, rows: np.ndarray, dest: np.ndarray) -> bool:
         """True when ghost_destinations' (rows, dest) are this plan's sends: the same
         rows to the same ranks, in the same order."""
-        return (rows.size == self.send_rows.size and np.array_equal(rows, self.send_rows)
+        return (np.array_equal(rows, self.send_rows)
                 and np.array_equal(np.bincount(dest, minlength=self.send_counts.size),
                                    self.send_counts))
 
