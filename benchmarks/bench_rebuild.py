@@ -27,7 +27,7 @@ from pardem.scene import load_scene
 from pardem.simulation import Simulation
 
 PARTS = ((exchange, "migrate"), (exchange, "_history_routes"), (exchange, "_kept_history"),
-         (exchange.ContactHistory, "unpack"), (exchange, "_alltoallv_rows"),
+         (exchange.ContactHistory, "unpack"), (exchange, "_alltoallv_sections"),
          (exchange, "ghost_plan"), (exchange, "exchange_ghosts"),
          (simulation, "find_body_pairs"), (simulation, "expand_element_pairs"),
          (simulation, "element_pair_keys"), (simulation.Simulation, "_wall_candidates"))

@@ -152,3 +152,18 @@ def test_history_follows_pairs_through_a_rebuild():
                           new_keys[survived, 0] * 1.0e-3 + new_keys[survived, 1] * 1.0e-9)
     old_set = {tuple(k) for k in keys}
     assert all((tuple(k) in old_set) == s for k, s in zip(new_keys, survived))
+
+
+def test_involving_keeps_the_rows_with_a_listed_body_on_the_sides_asked():
+    """Against np.isin: ids unsorted, absent, repeated; pair rows by either body, wall
+    rows (second column a wall) by the first only; an empty id list keeps nothing."""
+    rng = np.random.default_rng(7)
+    history = filled_history(rng, sorted_unique_keys(rng, 400))
+    first, second = history.keys[:, 0] >> ELEMENT_BITS, history.keys[:, 1] >> ELEMENT_BITS
+    for ids in (rng.choice(200, 40), np.array([10**9, 3, 3, 150]), np.empty(0, dtype=np.int64)):
+        for sides in (1, 2):
+            keep = np.isin(first, ids) | (np.isin(second, ids) if sides == 2 else False)
+            kept = history.involving(ids, sides)
+            np.testing.assert_array_equal(kept.keys, history.keys[keep])
+            np.testing.assert_array_equal(kept.floats, history.floats[keep])
+            np.testing.assert_array_equal(kept.ints, history.ints[keep])

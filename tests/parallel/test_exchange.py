@@ -16,7 +16,7 @@ LO, HI = 0.0, 1.0
 
 
 def global_bodies(count: int, seed: int) -> dict[str, np.ndarray]:
-    """Bodies with every bodies.py array plus odd dtypes and shapes, ids not 0..N-1."""
+    """Bodies with every bodies.py array plus other fields and shapes, ids not 0..N-1."""
     rng = np.random.default_rng(seed)
     quaternion = rng.normal(size=(count, 4))
     quaternion /= np.linalg.norm(quaternion, axis=1)[:, None]
@@ -33,8 +33,8 @@ def global_bodies(count: int, seed: int) -> dict[str, np.ndarray]:
         "inv_mass": 1.0 / mass,
         "inv_inertia": rng.uniform(1.0, 5.0, (count, 3)),
         "bound_radius": rng.uniform(0.005, 0.03, count),
-        "tag": rng.integers(-5, 5, (count, 2, 2)).astype(np.int32),
-        "flag": rng.random(count) < 0.5,
+        "tag": rng.integers(-5, 5, (count, 2, 2)).astype(np.int64),
+        "flag": (rng.random(count) < 0.5).astype(np.float64),
     }
 
 
@@ -351,3 +351,21 @@ def test_ghost_destinations_match_the_rule_body_by_body():
         rows, dest = ghost_destinations(slabs, rank, x, radius, reach)
         np.testing.assert_array_equal(rows, expected_rows)
         np.testing.assert_array_equal(dest, expected_dest)
+
+
+def test_ghost_destinations_of_non_finite_centres_are_numpys():
+    """A NaN or infinite centre (refused by the same rebuild's count_changes) gets the
+    slabs NumPy's searchsorted gives it (NaN after everything), and nothing breaks."""
+    from pardem.parallel.exchange import ghost_destinations
+    from pardem.parallel.slabs import SlabDecomposition
+
+    slabs = SlabDecomposition(0, np.array([0.0, 1.0, 2.0, 3.0]))
+    x = np.array([np.nan, np.inf, -np.inf, 0.5])
+    radius = np.full(4, 0.1)
+    first = np.minimum(np.searchsorted(slabs.bounds[1:], x - 0.2, side="left"), 2)
+    last = np.searchsorted(slabs.bounds[:-1], x + 0.2, side="right") - 1
+    for rank in range(3):
+        expected = [(row, slab) for slab in range(3) for row in range(4)
+                    if slab != rank and first[row] <= slab <= last[row]]
+        rows, dest = ghost_destinations(slabs, rank, x, radius, 0.1)
+        assert list(zip(rows.tolist(), dest.tolist())) == expected

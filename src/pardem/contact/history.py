@@ -128,6 +128,55 @@ def _merge_sorted_keys(mine, theirs, source):
     return count
 
 
+@kernel(inline="always")
+def _contains(sorted_values, value):
+    """value in sorted_values (ascending), by bisection."""
+    lo = 0
+    hi = sorted_values.shape[0]
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if sorted_values[mid] < value:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo < sorted_values.shape[0] and sorted_values[lo] == value
+
+
+@kernel
+def _rows_involving(keys, body_ids_sorted, sides, rows):
+    """The rows whose key has a body of body_ids_sorted on one of its first `sides`
+    columns, into rows[:count]; returns count (np.isin sorted both sides every call, and
+    three masked copies followed: together a tenth of a rebuild that migrates bodies)."""
+    count = 0
+    for k in range(keys.shape[0]):
+        if _contains(body_ids_sorted, keys[k, 0] >> ELEMENT_BITS) or (
+                sides == 2 and _contains(body_ids_sorted, keys[k, 1] >> ELEMENT_BITS)):
+            rows[count] = k
+            count += 1
+    return count
+
+
+@kernel
+def _take_rows(first_keys, first_floats, first_ints, second_keys, second_floats, second_ints,
+               source, keys, floats, ints):
+    """Row r of (keys, floats, ints) takes row source[r] of [first; second] (the two
+    histories stacked), without stacking them."""
+    n_first = first_keys.shape[0]
+    for r in range(source.shape[0]):
+        s = source[r]
+        if s < n_first:
+            from_keys, from_floats, from_ints, row = first_keys, first_floats, first_ints, s
+        else:
+            from_keys, from_floats, from_ints, row = (second_keys, second_floats, second_ints,
+                                                      s - n_first)
+        for c in range(keys.shape[1]):
+            keys[r, c] = from_keys[row, c]
+        for c in range(floats.shape[1]):
+            floats[r, c] = from_floats[row, c]
+        for c in range(ints.shape[1]):
+            ints[r, c] = from_ints[row, c]
+
+
 @dataclass
 class ContactHistory:
     """Parallel arrays: keys (P, 2) sorted, floats (P, N_FLOAT), ints (P, N_INT)."""
@@ -165,11 +214,24 @@ class ContactHistory:
     def involving(self, body_ids: np.ndarray, sides: int) -> "ContactHistory":
         """Rows with a body of body_ids on one of their first `sides` key columns (2 for
         pair history, 1 for wall history, whose second column is the wall)."""
-        body_ids = np.asarray(body_ids, dtype=np.int64)
-        keep = np.isin(self.body_ids(0), body_ids)
-        if sides == 2:
-            keep |= np.isin(self.body_ids(1), body_ids)
-        return ContactHistory(self.keys[keep], self.floats[keep], self.ints[keep])
+        body_ids = np.sort(np.asarray(body_ids, dtype=np.int64))
+        rows = np.empty(len(self), dtype=np.int64)
+        count = _rows_involving(np.ascontiguousarray(self.keys, dtype=np.int64),
+                                body_ids, sides, rows)
+        return self._rows_of(self, rows[:count])
+
+    def _rows_of(self, other: "ContactHistory", source: np.ndarray) -> "ContactHistory":
+        """Rows source of [self; other] as a new history."""
+        count = source.shape[0]
+        result = ContactHistory(np.empty((count, 2), dtype=np.int64),
+                                np.empty((count, self.floats.shape[1])),
+                                np.empty((count, self.ints.shape[1]), dtype=np.int64))
+        tables = [np.ascontiguousarray(table, dtype=dtype) for history in (self, other)
+                  for table, dtype in ((history.keys, np.int64), (history.floats, np.float64),
+                                       (history.ints, np.int64))]
+        _take_rows(*tables, np.ascontiguousarray(source, dtype=np.int64), result.keys,
+                   result.floats, result.ints)
+        return result
 
     def pack(self, body_ids: np.ndarray) -> "ContactHistory":
         """Rows whose canonical first body is in body_ids (they travel with that body)."""
@@ -196,8 +258,4 @@ class ContactHistory:
         source = np.empty(len(self) + len(received), dtype=np.int64)
         count = _merge_sorted_keys(np.ascontiguousarray(self.keys, dtype=np.int64),
                                    received_keys, source)
-        order = source[:count]
-        keys = np.concatenate([self.keys, received_keys])
-        floats = np.concatenate([self.floats, received.floats])
-        ints = np.concatenate([self.ints, received.ints])
-        return ContactHistory(keys[order], floats[order], ints[order])
+        return self._rows_of(received, source[:count])

@@ -1,10 +1,11 @@
 """Migration and ghost exchange between slabs (design.md "One step", "Ghosts").
 
-Per-body data is a dict name -> array with leading dimension N (any dtype, any trailing
-shape); every rank passes the same names, dtypes and trailing shapes. A body travels as
-one row of bytes holding all its arrays, so a migration or a full ghost exchange is one
-Alltoallv of rows, whatever the dtypes. The per-step ghost refresh sends one packed
-float64 block through buffers allocated once per plan.
+Per-body data is a dict name -> array with leading dimension N (8-byte items: int64,
+float64; any trailing shape); every rank passes the same names, dtypes and trailing
+shapes. A body travels as one row of words holding all its arrays (pardem.parallel.rows),
+so a migration (bodies and their history rows) or a full ghost exchange is one Alltoallv.
+The per-step ghost refresh sends one packed float64 block through buffers allocated once
+per plan.
 
 Every rank makes every collective in the same order; an error found on one rank is
 agreed on before anyone raises, so all ranks raise together.
@@ -20,78 +21,56 @@ from mpi4py import MPI
 
 from pardem.contact.broad import ELEMENT_BITS
 from pardem.contact.history import ContactHistory
+from pardem.jit import kernel
 from pardem.parallel.refresh import (HEADER_OVERLAP, HEADER_REBUILD, REFRESH_HEADER,
                                      pack_refresh_call, unpack_refresh_call)
+from pardem.parallel.rows import (WORD_BYTES, copy_rows, empty_arrays, gathered,
+                                  row_layout, scatter_rows, scattered, word_views)
 from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
 
 # The pose and velocity state a ghost needs between rebuilds (bodies.py names).
 REFRESH_NAMES = ("position", "quaternion", "velocity", "angular_momentum")
 
 
-# ---------------------------------------------------------------- rows of bytes
+# ---------------------------------------------------------------- messages of rows
 
-@dataclass(frozen=True)
-class _Field:
-    name: str
-    dtype: np.dtype
-    trailing: tuple[int, ...]
-    offset: int   # first byte of this field in a row
-    width: int    # bytes of this field in a row
-
-
-def _row_layout(arrays: dict[str, np.ndarray]) -> tuple[list[_Field], int]:
-    """Byte layout of one row, fields in name order (the same on every rank)."""
-    fields = []
-    offset = 0
-    for name in sorted(arrays):
-        array = arrays[name]
-        # math.prod: np.prod of a shape tuple costs 3 us, a fifth of a rebuild's layout
-        width = math.prod(array.shape[1:]) * array.dtype.itemsize
-        fields.append(_Field(name, array.dtype, tuple(array.shape[1:]), offset, width))
-        offset += width
-    return fields, offset
-
-
-def _pack_rows(arrays: dict[str, np.ndarray], rows: np.ndarray, fields: list[_Field],
-               row_bytes: int) -> np.ndarray:
-    packed = np.empty((rows.size, row_bytes), dtype=np.uint8)
-    for f in fields:
-        if f.width == 0:
-            continue
-        selected = np.ascontiguousarray(arrays[f.name][rows])
-        packed[:, f.offset:f.offset + f.width] = selected.reshape(
-            rows.size, f.width // f.dtype.itemsize).view(np.uint8)
-    return packed
-
-
-def _unpack_rows(packed: np.ndarray, fields: list[_Field]) -> dict[str, np.ndarray]:
-    count = packed.shape[0]
-    out = {}
-    for f in fields:
-        raw = np.ascontiguousarray(packed[:, f.offset:f.offset + f.width])
-        out[f.name] = raw.view(f.dtype).reshape((count,) + f.trailing)
-    return out
-
-
-def _displacements(counts: np.ndarray) -> np.ndarray:
-    return np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
-
-
-def _alltoallv_rows(comm: MPI.Comm, packed: np.ndarray, send_counts: np.ndarray,
-                    recv_counts: np.ndarray) -> np.ndarray:
-    """Send rows packed[...] grouped by destination; counts are in rows."""
-    row_bytes = packed.shape[1]
-    received = np.empty((int(recv_counts.sum()), row_bytes), dtype=np.uint8)
-    # A contiguous row type keeps counts in rows, so no int32 overflow in byte counts.
-    row_type = MPI.BYTE.Create_contiguous(row_bytes).Commit()
-    try:
-        comm.Alltoallv([packed, (send_counts.tolist(), _displacements(send_counts).tolist()),
-                        row_type],
-                       [received, (recv_counts.tolist(), _displacements(recv_counts).tolist()),
-                        row_type])
-    finally:
-        row_type.Free()
-    return received
+def _alltoallv_sections(comm: MPI.Comm, sections: list[np.ndarray], send_counts: np.ndarray,
+                        recv_counts: np.ndarray) -> list[np.ndarray]:
+    """One Alltoallv of several int64 row matrices (pardem.parallel.rows): sections[s]
+    (rows grouped by destination, send_counts[:, s] rows to each rank) travel in one
+    message a rank, section after section; returns the received matrices, rows grouped
+    by source. Counts are in words: within MPI's int32 up to 16 GB a message."""
+    # Python ints and lists throughout: K x S values, where each NumPy call costs more
+    # than its arithmetic (they were 55 us of a 60 us call)
+    widths = [section.shape[1] for section in sections]
+    send_counts, recv_counts = np.asarray(send_counts).tolist(), np.asarray(recv_counts).tolist()
+    pieces = []
+    taken = [0] * len(sections)
+    for counts in send_counts:
+        for s, count in enumerate(counts):
+            if count:
+                pieces.append(sections[s][taken[s]:taken[s] + count].reshape(-1))
+                taken[s] += count
+    send = np.concatenate(pieces) if pieces else np.empty(0, dtype=np.int64)
+    send_words = [sum(c * w for c, w in zip(counts, widths)) for counts in send_counts]
+    recv_words = [sum(c * w for c, w in zip(counts, widths)) for counts in recv_counts]
+    received = np.empty(sum(recv_words), dtype=np.int64)
+    comm.Alltoallv([send, (send_words, list(accumulate(send_words[:-1], initial=0))),
+                    MPI.INT64_T],
+                   [received, (recv_words, list(accumulate(recv_words[:-1], initial=0))),
+                    MPI.INT64_T])
+    # each source's message holds its sections one after the other: one matrix a
+    # section (views of the message where a single source sent that section)
+    parts = [[] for _ in sections]
+    at = 0
+    for counts in recv_counts:
+        for s, count in enumerate(counts):
+            if count:
+                size = count * widths[s]
+                parts[s].append(received[at:at + size].reshape(count, widths[s]))
+                at += size
+    return [(part[0] if len(part) == 1 else np.concatenate(part)) if part
+            else np.empty((0, width), dtype=np.int64) for part, width in zip(parts, widths)]
 
 
 def _history_arrays(history: ContactHistory) -> dict[str, np.ndarray]:
@@ -215,49 +194,48 @@ def migrate(comm: MPI.Comm, decomposition: SlabDecomposition,
                                            moving_dest_sorted)
     wall_rows, wall_dest = _history_routes(wall_history, 1, moving_ids_sorted,
                                            moving_dest_sorted)
-    body_fields, body_bytes = _row_layout(arrays)
-    history_fields, history_bytes = _row_layout(_history_arrays(pair_history))
+    body_layout = row_layout(arrays)
+    history_layout = row_layout(_history_arrays(pair_history))
 
     send_counts = np.zeros((ranks, 4), dtype=np.int64)
     send_counts[:, 0] = np.bincount(owner[moving], minlength=ranks)
     send_counts[:, 1] = np.bincount(pair_dest, minlength=ranks)
     send_counts[:, 2] = np.bincount(wall_dest, minlength=ranks)
-    send_counts[:, 3] = body_bytes
+    send_counts[:, 3] = body_layout.words
     recv_counts = np.zeros_like(send_counts)
     comm.Alltoall(send_counts, recv_counts)
     # Every rank sees every rank's row size, so all agree on a mismatch.
     if np.any(recv_counts[:, 3] != recv_counts[0, 3]):
         raise ValueError("ranks pass per-body arrays of different names, dtypes or shapes: "
-                         f"row sizes {recv_counts[:, 3].tolist()} bytes")
+                         f"row sizes {recv_counts[:, 3].tolist()} words")
 
-    received = _unpack_rows(
-        _alltoallv_rows(comm, _pack_rows(arrays, moving, body_fields, body_bytes),
-                        send_counts[:, 0], recv_counts[:, 0]), body_fields)
-    merged_ids = np.concatenate([ids[staying], received["id"]])
+    sources = word_views(arrays, body_layout)
+    received, pair_arrived, wall_arrived = _alltoallv_sections(
+        comm, [gathered(sources, moving, body_layout),
+               gathered(word_views(_history_arrays(pair_history), history_layout),
+                        pair_rows, history_layout),
+               gathered(word_views(_history_arrays(wall_history), history_layout),
+                        wall_rows, history_layout)],
+        send_counts[:, :3], recv_counts[:, :3])
+    received_ids = received[:, body_layout.column("id")]  # an int64 field of one word
+    merged_ids = np.concatenate([ids[staying], received_ids])
     order = np.argsort(merged_ids, kind="stable")
-    # where each staying and each received row goes: two writes an array, not a join
-    # and a gather (the join's copies were a tenth of a migrating rebuild)
+    # where each staying and each received row goes: two row writes, not a join and a
+    # gather (the join's copies were a tenth of a migrating rebuild)
     place = np.empty_like(order)
     place[order] = np.arange(order.size)
-    stay_place, received_place = place[:staying.size], place[staying.size:]
-    new_arrays = {}
-    for name, array in arrays.items():
-        merged = np.empty((order.size,) + array.shape[1:], dtype=array.dtype)
-        merged[stay_place] = array[staying]
-        merged[received_place] = received[name]
-        new_arrays[name] = merged
+    new_arrays, targets = empty_arrays(body_layout, order.size)
+    copy_rows(sources, staying, targets, place[:staying.size])
+    scatter_rows(received, targets, place[staying.size:])
     owned_ids_sorted = merged_ids[order]
 
     histories = []
-    for history, rows, column, sides in ((pair_history, pair_rows, 1, 2),
-                                         (wall_history, wall_rows, 2, 1)):
-        packed = _pack_rows(_history_arrays(history), rows, history_fields, history_bytes)
-        arrived = _history_from(_unpack_rows(
-            _alltoallv_rows(comm, packed, send_counts[:, column], recv_counts[:, column]),
-            history_fields))
+    for history, rows, sides in ((pair_history, pair_arrived, 2), (wall_history, wall_arrived, 1)):
+        arrived = _history_from(scattered(rows, history_layout))
         histories.append(_kept_history(history, sides, owned_ids_sorted).unpack(arrived))
 
-    bytes_sent = moving.size * body_bytes + (pair_rows.size + wall_rows.size) * history_bytes
+    bytes_sent = WORD_BYTES * (moving.size * body_layout.words
+                               + (pair_rows.size + wall_rows.size) * history_layout.words)
     return Migration(new_arrays, histories[0], histories[1], int(moving.size), int(bytes_sent))
 
 
@@ -327,33 +305,66 @@ class GhostPlan:
         return bool(rebuild > 0.0), float(overlap)
 
 
+@kernel(inline="always")
+def _searchsorted(values, value, right):
+    """np.searchsorted(values, value, side="right" if right else "left") for ascending
+    values, NaN after everything as NumPy has it."""
+    lo = 0
+    hi = values.shape[0]
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if (not (values[mid] > value)) if right else (not (values[mid] >= value)):
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@kernel
+def _slabs_reached(coordinate, extent, bounds, rank, first, last, counts):
+    """Each body's first and last slab within its extent (first[i], last[i]) and the
+    number of bodies reaching each slab but `rank` (counts)."""
+    ranks = bounds.shape[0] - 1
+    for i in range(coordinate.shape[0]):
+        x = coordinate[i]
+        first[i] = min(_searchsorted(bounds[1:], x - extent[i], False), ranks - 1)
+        last[i] = _searchsorted(bounds[:-1], x + extent[i], True) - 1
+        for slab in range(first[i], last[i] + 1):
+            if slab != rank:
+                counts[slab] += 1
+
+
+@kernel
+def _fill_destinations(first, last, rank, starts, rows, dests):
+    """rows and dests grouped by slab (starts: where each slab's begin), rows ascending."""
+    for i in range(first.shape[0]):
+        for slab in range(first[i], last[i] + 1):
+            if slab != rank:
+                rows[starts[slab]] = i
+                dests[starts[slab]] = slab
+                starts[slab] += 1
+
+
 def ghost_destinations(decomposition: SlabDecomposition, rank: int, coordinate: np.ndarray,
                        bound_radius: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """(rows, destination rank) of every body of `rank` whose bounding sphere comes
     within `reach` of another slab: bounds[s] - reach - r <= x <= bounds[s+1] + reach + r.
     The slabs that qualify are contiguous, so each body has a range [first, last].
-    Grouped by destination, rows ascending within each."""
-    none = np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
-    x = np.asarray(coordinate, dtype=np.float64)
-    if x.size == 0:
-        return none
-    bounds = decomposition.bounds
-    extent = reach + np.asarray(bound_radius, dtype=np.float64)
-    first = np.minimum(np.searchsorted(bounds[1:], x - extent, side="left"),
-                       decomposition.ranks - 1)
-    last = np.searchsorted(bounds[:-1], x + extent, side="right") - 1
-    # One mask per slab that some body reaches (the neighbours: a slab is at least a
-    # halo wide), not a sort of all (row, slab) pairs: a rebuild makes this every time.
-    rows, dests = [], []
-    for slab in range(int(first.min()), int(last.max()) + 1):
-        if slab == rank:
-            continue
-        reaching = np.flatnonzero((first <= slab) & (last >= slab))
-        rows.append(reaching)
-        dests.append(np.full(reaching.size, slab, dtype=np.int64))
-    if not rows:
-        return none
-    return np.concatenate(rows).astype(np.int64, copy=False), np.concatenate(dests)
+    Grouped by destination, rows ascending within each. Two passes over the bodies in
+    Numba (NumPy's masks a slab cost a twelfth of a rebuild)."""
+    x = np.ascontiguousarray(coordinate, dtype=np.float64)
+    extent = reach + np.ascontiguousarray(bound_radius, dtype=np.float64)
+    first = np.empty(x.size, dtype=np.int64)
+    last = np.empty(x.size, dtype=np.int64)
+    counts = np.zeros(decomposition.ranks, dtype=np.int64)
+    bounds = np.ascontiguousarray(decomposition.bounds, dtype=np.float64)
+    _slabs_reached(x, extent, bounds, np.int64(rank), first, last, counts)
+    total = int(counts.sum())
+    rows = np.empty(total, dtype=np.int64)
+    dests = np.empty(total, dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    _fill_destinations(first, last, np.int64(rank), starts, rows, dests)
+    return rows, dests
 
 
 def ghost_plan(comm: MPI.Comm, decomposition: SlabDecomposition, position: np.ndarray,
@@ -379,12 +390,15 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
                     refresh_names: tuple[str, ...] = REFRESH_NAMES) -> dict[str, np.ndarray]:
     """Owned arrays (n_owned rows) -> the same arrays with the ghosts' full rows after
     the owned rows; also sizes the plan's refresh buffers for `refresh_names` (float64)."""
-    fields, row_bytes = _row_layout(arrays)
-    received = _unpack_rows(_alltoallv_rows(plan.comm, _pack_rows(arrays, plan.send_rows,
-                                                                  fields, row_bytes),
-                                            plan.send_counts, plan.recv_counts), fields)
-    with_ghosts = {name: np.ascontiguousarray(np.concatenate([arrays[name], received[name]]))
-                   for name in arrays}
+    layout = row_layout(arrays)
+    received, = _alltoallv_sections(plan.comm, [gathered(word_views(arrays, layout),
+                                                         plan.send_rows, layout)],
+                                    plan.send_counts[:, None], plan.recv_counts[:, None])
+    n_owned, n_ghost = plan.n_owned, received.shape[0]
+    with_ghosts, targets = empty_arrays(layout, n_owned + n_ghost)
+    for name in layout.names:
+        with_ghosts[name][:n_owned] = arrays[name]
+    scatter_rows(received, targets, np.arange(n_owned, n_owned + n_ghost, dtype=np.int64))
     widths = []
     for name in refresh_names:
         if with_ghosts[name].dtype != np.float64:
@@ -416,7 +430,7 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
     plan.refresh_messages = (
         [plan.send_buffer, (layout_send_counts, send_displs), MPI.DOUBLE],
         [plan.recv_buffer, (layout_recv_counts, recv_displs), MPI.DOUBLE])
-    plan.full_row_bytes = row_bytes
+    plan.full_row_bytes = WORD_BYTES * layout.words
     return with_ghosts
 
 
