@@ -28,7 +28,7 @@ from pardem.contact.initial import initial_overlap_error
 from pardem.contact.narrow import (DEFAULT_DISTANCE_MIN_BLOCKINESS, DEFAULT_MORPH_STEPS,
                                    solve_element_pair_on, solver_entry_signature, solver_paths)
 from pardem.contact.obb import NO_AXIS, rounded_separating_axis
-from pardem.contact.walls import wall_candidates
+from pardem.contact.walls import wall_candidates, wall_sweep
 from pardem.contact.warm_batch import solve_warm_batch
 from pardem.dynamics.integrator import owned_energies, predict_velocities, rotor_kinds
 from pardem.dynamics.rotation import quat_multiply
@@ -286,6 +286,7 @@ class Simulation:
         self._rebuild()
         rows = np.searchsorted(stored["id"], self.bodies.id)  # stored rows are sorted by id
         self.bodies.position[:] = stored["position"][rows]
+        self._refuse_walls_through_bodies(checkpoint.file)
         self.step_index = checkpoint.step
         self.time = checkpoint.time
         self.stats.total_solver_failures = (checkpoint.solver_failures
@@ -293,6 +294,40 @@ class Simulation:
         self.stats.rebuilds = checkpoint.rebuilds
         self._peak_kinetic = checkpoint.peak_kinetic
         self._reference_energy = checkpoint.reference_energy
+
+    def _refuse_walls_through_bodies(self, checkpoint_file: str) -> None:
+        """Bad input (exit 2), not a blow-up at the first step: the scene's walls (which
+        a restart takes from the scene, and may move) cut a body of the checkpoint deeper
+        than the blow-up limit. The element-wall overlaps of the wall candidates, by
+        geometry alone (contact.walls.wall_sweep: no contact history is touched, so a
+        restart that passes goes on bit for bit). Collective."""
+        b, e, candidates = self.bodies, self.elements, self.wall_candidates
+        worst = (-math.inf, -1, -1)
+        if len(candidates):
+            overlap = np.empty(len(candidates))
+            wall_sweep(np.ascontiguousarray(candidates[:, 0]),
+                       np.ascontiguousarray(candidates[:, 1]),
+                       np.ascontiguousarray(candidates[:, 2]), b.position, b.quaternion,
+                       e.elem_params, e.elem_offset, e.elem_quat, self.wall_point,
+                       self.wall_normal, overlap, np.empty((len(candidates), 3)),
+                       np.empty((len(candidates), 3)))
+            ratio = overlap / e.elem_equal_radius[candidates[:, 1]]
+            k = int(np.argmax(ratio))
+            worst = (float(ratio[k]), int(b.id[candidates[k, 0]]), int(candidates[k, 2]))
+        if self.domain.parallel:
+            worst = max(self.domain.comm.allgather(worst))
+        deepest, body, wall = worst
+        if not deepest > MAX_OVERLAP_FRACTION:
+            return
+        explicit = len(self.scene.walls)
+        key = f"walls[{wall}]" if wall < explicit else "container.box"
+        raise InputError(
+            self.scene.file, key,
+            f"the wall through {list(self.walls[wall].point)} with normal "
+            f"{list(self.walls[wall].normal)} cuts body {body} of the checkpoint "
+            f"{checkpoint_file} by {deepest:.2f} x its equal-volume radius (more than the "
+            f"blow-up limit {MAX_OVERLAP_FRACTION}): a restart keeps the bodies where the "
+            f"checkpoint has them; move the wall back, or start the run afresh")
 
     def _set_up(self, scene: Scene, dt: float | None) -> None:
         """Everything but the bodies and the domain: tables, materials, walls, counters."""

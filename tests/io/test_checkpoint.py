@@ -431,3 +431,51 @@ def test_a_version_1_checkpoint_restarts_without_warm_start_rates(tmp_path):
     # the same trajectory to the Newton tolerance (warm starts differ, solutions do not)
     mine, reference = _by_id(restarted), _by_id(sim)
     np.testing.assert_allclose(mine["position"], reference["position"], rtol=0, atol=1e-9 * 0.005)
+
+
+def test_a_restart_whose_walls_cut_the_checkpoints_bodies_is_bad_input(tmp_path):
+    """The walls are the scene's at a restart and may move; one moved into the bodies
+    beyond the blow-up limit is refused naming the wall's key, the body and the
+    checkpoint (exit 2), not left to blow up at the first step. A wall moved less far
+    than that restarts, bit for bit as from the same checkpoint with the walls where
+    they were where no body touches the moved one."""
+    from pardem.errors import InputError
+
+    path = tmp_path / "bed.restart.h5"
+    sim = Simulation(parse_scene(BED))
+    write_checkpoint(path, sim)
+    checkpoint = read_checkpoint(path)
+    x = checkpoint.bodies["position"][:, 0]
+    lo_x = float(x.min())
+    # the insert regions move too: a scene keeps them inside its walls
+    regions_moved = BED.replace("region = [[0.0, 0.0, 0.0]", f"region = [[{lo_x!r}, 0.0, 0.0]")
+    inside = regions_moved.replace("box = [[0.0, 0.0, 0.0]", f"box = [[{lo_x!r}, 0.0, 0.0]")
+    with pytest.raises(InputError) as caught:
+        Simulation.from_checkpoint(parse_scene(inside), checkpoint)
+    assert caught.value.key == "container.box"
+    body = int(checkpoint.bodies["id"][np.argmin(x)])
+    assert f"cuts body {body} of the checkpoint {path}" in caught.value.message
+    # a scene's own [[walls]] are named by their index
+    planes = [([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]), ([0.03, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+              ([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]), ([0.0, 0.015, 0.0], [0.0, -1.0, 0.0]),
+              ([0.0, 0.0, 0.0], [0.0, 0.0, 1.0])]
+
+    def walled(x_of_first: float, regions_from: float) -> str:
+        text = BED.split("[container]")[0].replace(
+            "region = [[0.0, 0.0, 0.0]", f"region = [[{regions_from!r}, 0.0, 0.0]")
+        for k, (point, normal) in enumerate(planes):
+            point = [x_of_first, 0.0, 0.0] if k == 0 else point
+            text += f"[[walls]]\npoint = {point}\nnormal = {normal}\n"
+        return text
+
+    walls_path = tmp_path / "walls.restart.h5"
+    write_checkpoint(walls_path, Simulation(parse_scene(walled(0.0, 0.0))))
+    with pytest.raises(InputError) as caught:
+        Simulation.from_checkpoint(parse_scene(walled(lo_x, lo_x)), read_checkpoint(walls_path))
+    assert caught.value.key == "walls[0]"
+    # moved up to every body's bounding sphere, the wall cuts none: the restart goes on
+    reach = x - sim.table.shape_bound_radius[checkpoint.bodies["shape"]]
+    clear = float(reach.min()) - 1e-6
+    assert clear > 0.0  # the wall did move
+    Simulation.from_checkpoint(parse_scene(BED.replace("[[0.0, 0.0, 0.0]",
+                                                       f"[[{clear!r}, 0.0, 0.0]")), checkpoint)
