@@ -1,4 +1,4 @@
-"""Contact history: carry by key across rebuilds, fresh rows, pack / unpack by body."""
+"""Contact history: carry by key across rebuilds, fresh rows, the rows of some bodies, merging."""
 from __future__ import annotations
 
 import numpy as np
@@ -61,13 +61,15 @@ def test_carry_edge_cases():
     assert not carried.floats[-1].any()
 
 
-def test_pack_without_unpack_roundtrip():
+def test_involving_then_unpack_roundtrip():
+    """The rows of some bodies (by their first body) and the rows of the others, merged
+    again, are the history."""
     rng = np.random.default_rng(2)
     history = filled_history(rng, sorted_unique_keys(rng, 500))
     leaving = np.array([3, 17, 29, 41])
-    sent = history.pack(leaving)
+    sent = history.involving(leaving, sides=1)
     assert np.all(np.isin(sent.keys[:, 0] >> ELEMENT_BITS, leaving))
-    kept = history.without(leaving)
+    kept = history.involving(np.setdiff1d(history.body_ids(0), leaving), sides=1)
     assert len(sent) + len(kept) == len(history) and len(sent) > 0
     assert not np.any(np.isin(kept.keys[:, 0] >> ELEMENT_BITS, leaving))
     rebuilt = kept.unpack(sent)

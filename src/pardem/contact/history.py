@@ -233,16 +233,6 @@ class ContactHistory:
                    result.floats, result.ints)
         return result
 
-    def pack(self, body_ids: np.ndarray) -> "ContactHistory":
-        """Rows whose canonical first body is in body_ids (they travel with that body)."""
-        mask = np.isin(self.body_ids(0), np.asarray(body_ids, dtype=np.int64))
-        return ContactHistory(self.keys[mask], self.floats[mask], self.ints[mask])
-
-    def without(self, body_ids: np.ndarray) -> "ContactHistory":
-        """This history less the rows `pack(body_ids)` returns (after they are sent)."""
-        keep = ~np.isin(self.body_ids(0), np.asarray(body_ids, dtype=np.int64))
-        return ContactHistory(self.keys[keep], self.floats[keep], self.ints[keep])
-
     def unpack(self, received: "ContactHistory") -> "ContactHistory":
         """Merge received rows (in any order) into this history (sorted, one row per
         key); a key held on both sides keeps this rank's row (both ranks evaluated the
