@@ -220,7 +220,7 @@ class Simulation:
             lo, hi = domain_extent(scene, self._axis, everything.position,
                                    self.table.shape_bound_radius[everything.shape])
             self.domain = Domain(comm, self._axis, lo, hi, self._halo, scene.file,
-                                 self._ghost_reach)
+                                 self._ghost_reach, ghost_orientation=self._posed_bodies)
             owned = self.domain.keep_owned(everything.arrays())
             self.bodies = Bodies.from_arrays(owned, len(owned["id"]))
             self._predict()
@@ -272,7 +272,7 @@ class Simulation:
             scene, self._axis, stored["position_at_build"],
             self.table.shape_bound_radius[stored["shape"]])
         self.domain = Domain(comm, self._axis, float(lo), float(hi), self._halo, scene.file,
-                             self._ghost_reach)
+                             self._ghost_reach, ghost_orientation=self._posed_bodies)
         if same_axis and self.domain.ranks == len(bounds) - 1:
             self.domain.decomposition = SlabDecomposition(self._axis, bounds)
         # Owners, ghosts and pairs as at the last build: from the positions then.

@@ -65,6 +65,60 @@ def test_two_ranks_reproduce_one_rank_bit_for_bit(rolling_friction):
     assert abs(decomposed.mechanical_energy() / reference.mechanical_energy() - 1) < 1e-12
 
 
+# Spheres on their centres, thrown down into a box across the x slabs: rotating, with
+# friction, against each other and the walls.
+SPHERE_BED = """
+[simulation]
+dt = 1e-5
+steps = 1
+gravity = [0.0, 0.0, -9.81]
+decomposition_axis = "x"
+[shapes.ball]
+kind = "superquadric"
+semi_axes = [0.0025, 0.0025, 0.0025]
+blockiness = [2.0, 2.0]
+[[insert]]
+shape = "ball"
+count = 60
+region = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.05]]
+seed = 11
+velocity = [0.3, 0.0, -1.0]
+[container]
+box = [[0.0, 0.0, 0.0], [0.03, 0.015, 0.06]]
+"""
+
+
+@pytest.mark.mpi(min_size=2)
+def test_a_bed_of_centred_spheres_refreshes_no_orientation_and_reproduces_one_rank():
+    """Nothing reads a centred sphere's orientation off a ghost, so its refresh leaves the
+    quaternion out (9 float64 a ghost, not 13); the run is still one rank's bit for bit,
+    orientations included."""
+    from mpi4py import MPI
+
+    world = MPI.COMM_WORLD
+    scene = parse_scene(SPHERE_BED)
+    reference = Simulation(scene, comm=MPI.COMM_SELF)
+    decomposed = Simulation(scene, comm=world)
+    assert decomposed.domain.unrefreshed == ("quaternion",)
+    assert Simulation(parse_scene(MIXED_BED), comm=world).domain.unrefreshed == ()
+    touching_across = 0
+    for count in (1, 499, 1500, 2000):
+        reference.step(count)
+        decomposed.step(count)
+        plan = decomposed.domain.plan
+        assert plan.refresh_widths == (3, 0, 3, 3)
+        touching = decomposed.pair_history.ints[:, 2] == 1
+        ghost_row = decomposed.pairs[:, [0, 2]].max(axis=1) >= decomposed.bodies.n_owned
+        touching_across += world.allreduce(int(np.count_nonzero(touching & ghost_row)))
+    assert touching_across > 0 and reference.contact_count() > 20
+    assert np.any(reference.bodies.angular_momentum != 0.0)  # the balls do turn
+    mine, full = _by_id(decomposed), _by_id(reference)
+    rows = np.searchsorted(full["id"], mine["id"])
+    for name, values in mine.items():
+        np.testing.assert_array_equal(values, full[name][rows], err_msg=name)
+    assert 0 < decomposed.domain.unchanged_rebuilds < decomposed.stats.rebuilds
+
+
 @pytest.mark.mpi(min_size=2)
 def test_too_many_ranks_for_the_domain_is_bad_input_naming_the_usable_count():
     from mpi4py import MPI

@@ -21,24 +21,32 @@ from pardem.parallel.slabs import OutsideDomainError, SlabDecomposition
 
 GHOST_REFRESH = ("position", "quaternion", "predicted_velocity",
                  "predicted_angular_velocity")
+# A scene whose elements are all spheres on their bodies' centres reads no orientation
+# off a ghost (the sphere sweep poses nothing): its refresh leaves the quaternion out,
+# 9 float64 a ghost instead of 13 (benchmarks/README.md, "A sphere bed's refresh").
+ORIENTATION = ("quaternion",)
 
 
 class Domain:
     """The slab layout of a run on `comm` (None or one rank: the serial case)."""
 
     def __init__(self, comm, axis: int, lo: float, hi: float, halo: float, file: str,
-                 ghost_reach: float):
+                 ghost_reach: float, ghost_orientation: bool = True):
         """halo: the narrowest slab (the largest bounding diameter + the skin), so that
         ghosts only come from the adjacent slabs. ghost_reach: a body is a ghost of
         every slab within its own bounding radius plus this; the largest bounding
         radius + the skin is enough, since a pair is listed when its bounding spheres
-        come within the skin, and only at a rebuild, when ghosts are planned."""
+        come within the skin, and only at a rebuild, when ghosts are planned.
+        ghost_orientation: the step refreshes the ghosts' quaternions (False: a scene of
+        centred spheres, whose ghosts keep the orientation of their last full exchange,
+        which nothing reads)."""
         self.comm = comm if comm is not None and comm.size > 1 else None
         self.ranks = 1 if self.comm is None else self.comm.size
         self.rank = 0 if self.comm is None else self.comm.rank
         self.axis = axis
         self.halo = halo
         self.ghost_reach = ghost_reach
+        self.unrefreshed = () if ghost_orientation else ORIENTATION
         self.decomposition = SlabDecomposition.equal(axis, lo, hi, self.ranks)
         try:
             self.decomposition.check_width(halo)
@@ -150,7 +158,7 @@ class Domain:
         self.plan = ghost_plan(self.comm, self.decomposition, owned["position"],
                                bound_radius_of(owned), self.ghost_reach,
                                destinations if moved.arrays is arrays else None)
-        with_ghosts = exchange_ghosts(self.plan, owned, GHOST_REFRESH)
+        with_ghosts = exchange_ghosts(self.plan, owned, GHOST_REFRESH, self.unrefreshed)
         self.bytes_exchanged += moved.bytes_sent + self.plan.full_bytes_sent
         return with_ghosts, len(owned["id"]), moved.pair_history, moved.wall_history
 

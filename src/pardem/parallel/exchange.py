@@ -387,9 +387,11 @@ def ghost_plan(comm: MPI.Comm, decomposition: SlabDecomposition, position: np.nd
 
 
 def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
-                    refresh_names: tuple[str, ...] = REFRESH_NAMES) -> dict[str, np.ndarray]:
+                    refresh_names: tuple[str, ...] = REFRESH_NAMES,
+                    unrefreshed: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """Owned arrays (n_owned rows) -> the same arrays with the ghosts' full rows after
-    the owned rows; also sizes the plan's refresh buffers for `refresh_names` (float64)."""
+    the owned rows; also sizes the plan's refresh buffers for `refresh_names` (float64),
+    those of them in `unrefreshed` at no width: they keep this exchange's values."""
     layout = row_layout(arrays)
     received, = _alltoallv_sections(plan.comm, [gathered(word_views(arrays, layout),
                                                          plan.send_rows, layout)],
@@ -403,7 +405,7 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
     for name in refresh_names:
         if with_ghosts[name].dtype != np.float64:
             raise ValueError(f"refreshed array {name!r} must be float64")
-        widths.append(math.prod(with_ghosts[name].shape[1:]))
+        widths.append(0 if name in unrefreshed else math.prod(with_ghosts[name].shape[1:]))
     plan.refresh_names = tuple(refresh_names)
     plan.refresh_widths = tuple(widths)
     # The layout in Python ints: K values each, where NumPy's calls cost more than the
@@ -437,10 +439,14 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
 def refresh_views(plan: GhostPlan, arrays: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
     """The arrays of plan.refresh_names (owned rows, then ghosts) as (rows, width) views of
     the same memory, all one Numba type: what refresh_ghosts writes into. Made once per
-    plan (building them is as dear as the packing)."""
+    plan (building them is as dear as the packing). An array the plan does not refresh
+    (no width) is an empty (rows, 0) stand-in, so the tuple keeps its type."""
     n_total = plan.n_owned + plan.n_ghost
     views = []
     for name, width in zip(plan.refresh_names, plan.refresh_widths):
+        if width == 0:
+            views.append(np.empty((n_total, 0)))
+            continue
         view = arrays[name].view()
         view.shape = (n_total, width)  # raises rather than write into a copy
         views.append(view)
