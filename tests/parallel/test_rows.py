@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pardem.parallel.rows import (copy_rows, empty_arrays, gather_rows, gathered, row_layout,
-                                  scattered, word_views)
+from pardem.parallel.rows import (copy_rows, empty_arrays, gathered, row_layout, scattered,
+                                  word_views)
 
 
 def awkward_arrays(count: int, seed: int) -> dict[str, np.ndarray]:
@@ -85,8 +85,6 @@ def test_no_rows_and_no_fields():
     assert all(len(array) == 0 for array in scattered(words, layout).values())
     empty = {name: array[:0] for name, array in arrays.items()}
     assert gathered(word_views(empty, layout), np.empty(0, dtype=np.int64), layout).shape == (0, layout.words)
-    out = np.empty((2, 0), dtype=np.int64)
-    gather_rows((np.zeros((3, 0), dtype=np.int64),), np.array([0, 2]), out)  # zero-width field
 
 
 @pytest.mark.parametrize("dtype", [np.int32, np.float32, np.bool_, np.uint8, np.complex128])

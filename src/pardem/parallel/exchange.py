@@ -393,13 +393,13 @@ def exchange_ghosts(plan: GhostPlan, arrays: dict[str, np.ndarray],
     the owned rows; also sizes the plan's refresh buffers for `refresh_names` (float64),
     those of them in `unrefreshed` at no width: they keep this exchange's values."""
     layout = row_layout(arrays)
-    received, = _alltoallv_sections(plan.comm, [gathered(word_views(arrays, layout),
-                                                         plan.send_rows, layout)],
+    sources = word_views(arrays, layout)
+    received, = _alltoallv_sections(plan.comm, [gathered(sources, plan.send_rows, layout)],
                                     plan.send_counts[:, None], plan.recv_counts[:, None])
     n_owned, n_ghost = plan.n_owned, received.shape[0]
     with_ghosts, targets = empty_arrays(layout, n_owned + n_ghost)
-    for name in layout.names:
-        with_ghosts[name][:n_owned] = arrays[name]
+    owned_rows = np.arange(n_owned, dtype=np.int64)
+    copy_rows(sources, owned_rows, targets, owned_rows)
     scatter_rows(received, targets, np.arange(n_owned, n_owned + n_ghost, dtype=np.int64))
     widths = []
     for name in refresh_names:

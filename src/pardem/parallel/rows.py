@@ -46,14 +46,13 @@ def row_layout(arrays: dict[str, np.ndarray]) -> RowLayout:
     layout = _LAYOUTS.get(signature)
     if layout is None:
         for name, dtype, _ in signature:
-            if np.dtype(dtype).itemsize != WORD_BYTES:
-                raise ValueError(f"per-body array {name!r} has {np.dtype(dtype).itemsize}-byte "
-                                 f"items ({np.dtype(dtype)}): rows between ranks hold 8-byte "
-                                 f"items only (int64, float64)")
-        widths = tuple(math.prod(shape) for _, _, shape in signature)
-        layout = RowLayout(tuple(name for name, _, _ in signature),
-                           tuple(np.dtype(dtype) for _, dtype, _ in signature),
-                           tuple(shape for _, _, shape in signature), widths, sum(widths))
+            if dtype.itemsize != WORD_BYTES:
+                raise ValueError(f"per-body array {name!r} has {dtype.itemsize}-byte items "
+                                 f"({dtype}): rows between ranks hold 8-byte items only "
+                                 f"(int64, float64)")
+        names, dtypes, trailing = zip(*signature) if signature else ((), (), ())
+        widths = tuple(math.prod(shape) for shape in trailing)
+        layout = RowLayout(names, dtypes, trailing, widths, sum(widths))
         _LAYOUTS[signature] = layout
     return layout
 
