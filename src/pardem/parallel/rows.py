@@ -7,8 +7,8 @@ fixed dtypes pardem's kernels compile for), so each array is viewed, without a c
 (N, w) int64 words and a row is the fields' words side by side: the kernels here move
 rows between the arrays and a message in one pass over the rows. NumPy moved them a
 field at a time, or concatenated the fields along the row, both a call a field: half
-of a rebuild that migrates bodies went there (benchmarks/README.md, "The rebuild on K
-ranks").
+of a rebuild that migrates bodies went there (benchmarks/README.md, "A migration in rows
+of words").
 """
 from __future__ import annotations
 
